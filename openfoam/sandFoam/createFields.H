@@ -1,0 +1,131 @@
+// Fields of sandFoam.
+//
+//   U      interstitial gas velocity (m/s)
+//   p      kinematic pressure p/rho_f (m2/s2); gravity is absorbed in it
+//          (-alpha grad p + alpha g = -alpha grad(p - g.x), exactly)
+//   alpha  gas volume fraction alpha_f (1)
+//   Ksl    implicit drag coefficient beta/rho_f (1/s): momentum sink -Ksl U
+//   Sdrag  explicit momentum source per unit mixture volume (m/s2)
+//
+// alpha, Ksl and Sdrag are read from the start time directory when present
+// (standalone mode) and otherwise start at 1, 0, 0; in coupled mode they are
+// replaced every fluid step by what the coupler sends.
+
+Info<< "Reading field p\n" << endl;
+volScalarField p
+(
+    IOobject
+    (
+        "p",
+        runTime.timeName(),
+        mesh,
+        IOobject::MUST_READ,
+        IOobject::AUTO_WRITE
+    ),
+    mesh
+);
+
+Info<< "Reading field U\n" << endl;
+volVectorField U
+(
+    IOobject
+    (
+        "U",
+        runTime.timeName(),
+        mesh,
+        IOobject::MUST_READ,
+        IOobject::AUTO_WRITE
+    ),
+    mesh
+);
+
+volScalarField alpha
+(
+    IOobject
+    (
+        "alpha",
+        runTime.timeName(),
+        mesh,
+        IOobject::READ_IF_PRESENT,
+        IOobject::AUTO_WRITE
+    ),
+    mesh,
+    dimensionedScalar("one", dimless, 1.0),
+    zeroGradientFvPatchScalarField::typeName
+);
+alpha.oldTime();
+
+volScalarField Ksl
+(
+    IOobject
+    (
+        "Ksl",
+        runTime.timeName(),
+        mesh,
+        IOobject::READ_IF_PRESENT,
+        IOobject::AUTO_WRITE
+    ),
+    mesh,
+    dimensionedScalar("zero", dimless/dimTime, 0.0),
+    zeroGradientFvPatchScalarField::typeName
+);
+
+volVectorField Sdrag
+(
+    IOobject
+    (
+        "Sdrag",
+        runTime.timeName(),
+        mesh,
+        IOobject::READ_IF_PRESENT,
+        IOobject::AUTO_WRITE
+    ),
+    mesh,
+    dimensionedVector("zero", dimVelocity/dimTime, Zero),
+    zeroGradientFvPatchVectorField::typeName
+);
+
+// Interstitial volumetric flux (U.Sf); the turbulence model and the
+// transport model see this one.
+#include "createPhi.H"
+
+// Superficial flux (alpha_f U).Sf; the continuity equation holds for it.
+surfaceScalarField alphaPhi
+(
+    IOobject
+    (
+        "alphaPhi",
+        runTime.timeName(),
+        mesh,
+        IOobject::READ_IF_PRESENT,
+        IOobject::NO_WRITE
+    ),
+    fvc::interpolate(alpha)*phi
+);
+
+label pRefCell = 0;
+scalar pRefValue = 0.0;
+setRefCell(p, pimple.dict(), pRefCell, pRefValue);
+mesh.setFluxRequired(p.name());
+
+singlePhaseTransportModel laminarTransport(U, phi);
+
+autoPtr<incompressible::turbulenceModel> turbulence
+(
+    incompressible::turbulenceModel::New(U, phi, laminarTransport)
+);
+
+// Effective viscosity nu + nu_t, kept as a field so that it is written with
+// the time directories (post-processing computes tau = rho nuEff dU/dy).
+volScalarField nuEff
+(
+    IOobject
+    (
+        "nuEff",
+        runTime.timeName(),
+        mesh,
+        IOobject::NO_READ,
+        IOobject::AUTO_WRITE
+    ),
+    turbulence->nuEff()
+);

@@ -1,0 +1,294 @@
+/*---------------------------------------------------------------------------*\
+    sandFoam -- part of the sandstorm CFD-DEM orchestrator (GPL-3.0-or-later)
+
+    Implementation of the exchange records (see sandExchange.H).
+\*---------------------------------------------------------------------------*/
+
+#include "sandExchange.H"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <sstream>
+
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+#include <unistd.h>
+
+namespace sandExchange
+{
+
+bool hostIsLittleEndian()
+{
+    const std::uint32_t one = 1;
+    unsigned char first;
+    std::memcpy(&first, &one, 1);
+    return first == 1;
+}
+
+
+std::string stepFileName(const std::string& prefix, long long step)
+{
+    char buf[64];
+    std::snprintf(buf, sizeof(buf), ".%09lld.bin", step);
+    return prefix + buf;
+}
+
+
+double now()
+{
+    timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return double(ts.tv_sec) + 1e-9*double(ts.tv_nsec);
+}
+
+
+bool fileExists(const std::string& path)
+{
+    struct stat st;
+    return ::stat(path.c_str(), &st) == 0;
+}
+
+
+bool processAlive(long pid)
+{
+    if (pid <= 0)
+    {
+        return true;
+    }
+    if (::kill(pid_t(pid), 0) != 0 && errno == ESRCH)
+    {
+        return false;
+    }
+    // A zombie still answers kill(0); on Linux /proc tells the state.
+    std::ostringstream statPath;
+    statPath << "/proc/" << pid << "/stat";
+    std::ifstream is(statPath.str().c_str());
+    if (is)
+    {
+        std::string line;
+        std::getline(is, line);
+        const std::string::size_type close = line.rfind(')');
+        if (close != std::string::npos && close + 2 < line.size())
+        {
+            const char state = line[close + 2];
+            if (state == 'Z' || state == 'X')
+            {
+                return false;
+            }
+        }
+    }
+    return true;
+}
+
+
+std::string writeRecord
+(
+    const std::string& path,
+    std::uint32_t kind,
+    long long step,
+    double time,
+    std::uint32_t flags,
+    const std::vector<double>& data,
+    std::uint64_t nrows,
+    std::uint64_t ncols
+)
+{
+    if (data.size() != nrows*ncols)
+    {
+        return "internal error: data size does not match the shape";
+    }
+
+    Header h;
+    std::memset(&h, 0, sizeof(h));
+    std::memcpy(h.magic, magic, 8);
+    h.version = protocolVersion;
+    h.kind = kind;
+    h.step = step;
+    h.nrows = nrows;
+    h.ncols = ncols;
+    h.dtype = dtypeFloat64LE;
+    h.flags = flags;
+    h.time = time;
+    h.payloadBytes = nrows*ncols*sizeof(double);
+
+    // temporary name in the same directory: ".<name>.tmp"
+    std::string dir, name;
+    const std::string::size_type slash = path.rfind('/');
+    if (slash == std::string::npos)
+    {
+        name = path;
+    }
+    else
+    {
+        dir = path.substr(0, slash + 1);
+        name = path.substr(slash + 1);
+    }
+    const std::string tmp = dir + "." + name + ".tmp";
+
+    {
+        std::ofstream os(tmp.c_str(), std::ios::binary | std::ios::trunc);
+        if (!os)
+        {
+            return "cannot open " + tmp + " for writing: " + std::strerror(errno);
+        }
+        os.write(reinterpret_cast<const char*>(&h), sizeof(h));
+        if (!data.empty())
+        {
+            os.write
+            (
+                reinterpret_cast<const char*>(data.data()),
+                std::streamsize(h.payloadBytes)
+            );
+        }
+        os.flush();
+        if (!os)
+        {
+            return "writing " + tmp + " failed (disk full?)";
+        }
+    }
+    if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    {
+        return "cannot rename " + tmp + " to " + path + ": " + std::strerror(errno);
+    }
+    return std::string();
+}
+
+
+std::string readRecord
+(
+    const std::string& path,
+    std::uint32_t kind,
+    long long step,
+    std::uint64_t nrows,
+    std::uint64_t ncols,
+    std::vector<double>& data,
+    double& time
+)
+{
+    std::ifstream is(path.c_str(), std::ios::binary);
+    if (!is)
+    {
+        return "cannot open " + path + ": " + std::strerror(errno);
+    }
+    Header h;
+    is.read(reinterpret_cast<char*>(&h), sizeof(h));
+    if (!is || is.gcount() != std::streamsize(sizeof(h)))
+    {
+        return path + ": truncated header";
+    }
+    if (std::memcmp(h.magic, magic, 8) != 0)
+    {
+        return path + ": bad magic (not a sandstorm exchange file)";
+    }
+    std::ostringstream err;
+    if (h.version != protocolVersion)
+    {
+        err << path << ": protocol version " << h.version
+            << ", this sandFoam speaks version " << protocolVersion;
+        return err.str();
+    }
+    if (h.kind != kind)
+    {
+        err << path << ": record kind " << h.kind << ", expected " << kind;
+        return err.str();
+    }
+    if (h.step != step)
+    {
+        err << path << ": step " << h.step << ", expected " << step;
+        return err.str();
+    }
+    if (h.dtype != dtypeFloat64LE)
+    {
+        err << path << ": dtype code " << h.dtype << ", expected 1 (float64 little-endian)";
+        return err.str();
+    }
+    if (h.nrows != nrows || h.ncols != ncols)
+    {
+        err << path << ": shape (" << h.nrows << ", " << h.ncols
+            << "), expected (" << nrows << ", " << ncols << ")";
+        return err.str();
+    }
+    if (h.payloadBytes != nrows*ncols*sizeof(double))
+    {
+        err << path << ": payload size " << h.payloadBytes
+            << " does not match the shape";
+        return err.str();
+    }
+    data.resize(nrows*ncols);
+    if (!data.empty())
+    {
+        is.read(reinterpret_cast<char*>(data.data()), std::streamsize(h.payloadBytes));
+        if (!is || is.gcount() != std::streamsize(h.payloadBytes))
+        {
+            return path + ": truncated payload";
+        }
+    }
+    for (std::size_t i = 0; i < data.size(); ++i)
+    {
+        if (!std::isfinite(data[i]))
+        {
+            err << path << ": non-finite value " << data[i] << " in cell "
+                << i/ncols << ", column " << i % ncols;
+            return err.str();
+        }
+    }
+    time = h.time;
+    return std::string();
+}
+
+
+WaitResult waitForFile
+(
+    const std::string& path,
+    const std::string& stopPath,
+    double timeoutSeconds,
+    long peerPid
+)
+{
+    const double start = now();
+    double lastPeerCheck = start;
+    long sleepNs = 5000;              // 5 us, doubled up to 1 ms
+    const long maxSleepNs = 1000000;
+
+    for (;;)
+    {
+        if (fileExists(path))
+        {
+            return waitReady;
+        }
+        if (fileExists(stopPath))
+        {
+            // the coupler may have written the input and then the stop
+            return fileExists(path) ? waitReady : waitStop;
+        }
+        const double t = now();
+        if (t - lastPeerCheck > 0.05)
+        {
+            lastPeerCheck = t;
+            if (!processAlive(peerPid))
+            {
+                return waitPeerGone;
+            }
+        }
+        if (t - start > timeoutSeconds)
+        {
+            return waitTimeout;
+        }
+        timespec ts;
+        ts.tv_sec = 0;
+        ts.tv_nsec = sleepNs;
+        nanosleep(&ts, nullptr);
+        if (sleepNs < maxSleepNs)
+        {
+            sleepNs = std::min(2*sleepNs, maxSleepNs);
+        }
+    }
+}
+
+} // namespace sandExchange

@@ -1,0 +1,430 @@
+/*---------------------------------------------------------------------------*\
+    sandFoam -- part of the sandstorm CFD-DEM orchestrator (GPL-3.0-or-later)
+
+Application
+    sandFoam
+
+Description
+    Transient incompressible solver of the volume-averaged gas equations of
+    unresolved CFD-DEM (PHYSICS.md section 2), PIMPLE/PISO, laminar or RAS
+    turbulence (standard k-epsilon from the v1912 turbulence library), with a
+    semi-implicit drag: per cell an implicit coefficient Ksl (1/s, the sink
+    -Ksl U is taken with fvm::Sp) plus an explicit source Sdrag (m/s2), and the
+    gas volume fraction alpha.
+
+    Two modes.
+      standalone (default): alpha, Ksl and Sdrag are read once from the start
+        time directory (default 1, 0, 0) and the solver marches to endTime like
+        any OpenFOAM solver.
+      -coupled: ONE process for the whole coupled run. Before each fluid step
+        n it waits (bounded poll + sleep) for the coupler's record
+        <exchange>/to_gas.<n>.bin (alpha, Ksl, Sdrag per cell), solves the step
+        and writes <exchange>/from_gas.<n>.bin (U, p, nuEff, k, epsilon per
+        cell). At start it writes <exchange>/mesh.bin (cell centres, volumes)
+        and from_gas.<n0>.bin with the initial state. It stops cleanly when
+        <exchange>/stop appears, and exits non-zero with a clear message when
+        the coupler is gone (its pid from -couplerPid or <exchange>/coupler.pid
+        no longer exists) or sends nothing within -timeout seconds.
+    Time directories are written at the controlDict interval in both modes.
+    The protocol is documented in docs/exchange-protocol.md.
+
+    The turbulence model is the standard single-phase one, solved on the
+    interstitial velocity and flux (no particle source terms in k and
+    epsilon), as in the seed paper's "standard k-epsilon".
+\*---------------------------------------------------------------------------*/
+
+#define PIMPLE_CONTROL
+
+#include "fvCFD.H"
+#include "singlePhaseTransportModel.H"
+#include "turbulentTransportModel.H"
+#include "pimpleControl.H"
+#include "zeroGradientFvPatchFields.H"
+#include "SolverPerformance.H"
+
+#include "sandExchange.H"
+
+#include <cstdio>
+#include <fstream>
+#include <vector>
+
+// * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
+
+namespace
+{
+
+void fillFromGas
+(
+    std::vector<double>& buf,
+    const Foam::volVectorField& U,
+    const Foam::volScalarField& p,
+    const Foam::volScalarField& nuEff,
+    const Foam::volScalarField& k,
+    const Foam::volScalarField& epsilon
+)
+{
+    const Foam::label n = U.size();
+    const std::size_t nc = sandExchange::fromGasCols;
+    buf.resize(std::size_t(n)*nc);
+    for (Foam::label i = 0; i < n; ++i)
+    {
+        double* row = buf.data() + std::size_t(i)*nc;
+        row[0] = U[i].x();
+        row[1] = U[i].y();
+        row[2] = U[i].z();
+        row[3] = p[i];
+        row[4] = nuEff[i];
+        row[5] = k[i];
+        row[6] = epsilon[i];
+    }
+}
+
+} // namespace
+
+
+int main(int argc, char *argv[])
+{
+    argList::addNote
+    (
+        "Volume-averaged incompressible gas solver of the sandstorm CFD-DEM"
+        " orchestrator (standalone, or -coupled through exchange files)"
+    );
+    argList::addBoolOption
+    (
+        "coupled",
+        "exchange alpha, drag and velocity with a coupler every time step"
+    );
+    argList::addOption
+    (
+        "exchange",
+        "dir",
+        "exchange directory of the coupled mode (default: <case>/exchange)"
+    );
+    argList::addOption
+    (
+        "couplerPid",
+        "pid",
+        "coupler process id; exit when it is gone"
+        " (default: read <exchange>/coupler.pid if present)"
+    );
+    argList::addOption
+    (
+        "timeout",
+        "seconds",
+        "longest wait for the coupler's input of a step (default 60)"
+    );
+
+    #include "setRootCaseLists.H"
+    #include "createTime.H"
+    #include "createMesh.H"
+    #include "createControl.H"
+    #include "createFields.H"
+
+    turbulence->validate();
+    nuEff = turbulence->nuEff();
+
+    const bool coupled = args.found("coupled");
+    const label logInterval =
+        max(label(1), runTime.controlDict().lookupOrDefault<label>("logInterval", 1));
+    bool logThisStep = true;
+
+    volScalarField dAlphadt
+    (
+        IOobject
+        (
+            "dAlphadt",
+            runTime.timeName(),
+            mesh,
+            IOobject::NO_READ,
+            IOobject::NO_WRITE
+        ),
+        mesh,
+        dimensionedScalar("zero", dimless/dimTime, 0.0)
+    );
+
+    if (min(alpha).value() <= 0 || max(alpha).value() > 1 + SMALL)
+    {
+        FatalErrorInFunction
+            << "alpha must lie in (0, 1]; found min " << min(alpha).value()
+            << ", max " << max(alpha).value() << exit(FatalError);
+    }
+
+    // ---------------------------------------------------------------------
+    // Coupled-mode set-up
+    // ---------------------------------------------------------------------
+    fileName exchDir = runTime.path()/"exchange";
+    args.readIfPresent("exchange", exchDir);
+    exchDir.expand();
+    scalar timeout = 60;
+    args.readIfPresent("timeout", timeout);
+    long couplerPid = 0;
+
+    const label nCells = mesh.nCells();
+    const std::string stopPath = exchDir/"stop";
+    std::vector<double> buf;
+    const bool turbulent =
+        word(turbulence->lookup("simulationType")) != "laminar";
+    const std::uint32_t outFlags = turbulent ? sandExchange::flagTurbulent : 0u;
+
+    // cumulative wall-clock timers (s) of the coupled mode
+    double tWait = 0, tRead = 0, tWrite = 0, tSolve = 0;
+    label nCoupledSteps = 0;
+
+    auto writeFromGas = [&](const label step)
+    {
+        const double t0 = sandExchange::now();
+        const tmp<volScalarField> tk(turbulence->k());
+        const tmp<volScalarField> teps(turbulence->epsilon());
+        fillFromGas(buf, U, p, nuEff, tk(), teps());
+        const std::string err = sandExchange::writeRecord
+        (
+            exchDir/sandExchange::stepFileName("from_gas", step),
+            sandExchange::kindFromGas, step, runTime.value(), outFlags,
+            buf, std::uint64_t(nCells), sandExchange::fromGasCols
+        );
+        if (!err.empty())
+        {
+            FatalErrorInFunction << err << exit(FatalError);
+        }
+        tWrite += sandExchange::now() - t0;
+    };
+
+    if (coupled)
+    {
+        if (Pstream::parRun())
+        {
+            FatalErrorInFunction
+                << "-coupled runs serially in this version"
+                << " (the exchange files are per solver, not per rank)"
+                << exit(FatalError);
+        }
+        if (!sandExchange::hostIsLittleEndian())
+        {
+            FatalErrorInFunction
+                << "the exchange protocol is little-endian; this host is not"
+                << exit(FatalError);
+        }
+        if (!isDir(exchDir))
+        {
+            mkDir(exchDir);
+        }
+        if (!args.readIfPresent("couplerPid", couplerPid))
+        {
+            std::ifstream pidFile((exchDir/"coupler.pid").c_str());
+            if (pidFile)
+            {
+                pidFile >> couplerPid;
+            }
+        }
+        Info<< "Coupled mode: exchange directory " << exchDir
+            << ", coupler pid " << couplerPid
+            << ", time-out " << timeout << " s" << nl << endl;
+
+        // mesh record: cell centres and volumes
+        const volVectorField& C = mesh.C();
+        const scalarField& V = mesh.V();
+        std::vector<double> meshBuf(std::size_t(nCells)*sandExchange::meshCols);
+        for (label i = 0; i < nCells; ++i)
+        {
+            double* row = meshBuf.data() + std::size_t(i)*sandExchange::meshCols;
+            row[0] = C[i].x();
+            row[1] = C[i].y();
+            row[2] = C[i].z();
+            row[3] = V[i];
+        }
+        const std::string err = sandExchange::writeRecord
+        (
+            exchDir/"mesh.bin", sandExchange::kindMesh, runTime.timeIndex(),
+            runTime.value(), 0u, meshBuf, std::uint64_t(nCells),
+            sandExchange::meshCols
+        );
+        if (!err.empty())
+        {
+            FatalErrorInFunction << err << exit(FatalError);
+        }
+        // initial state: the coupler needs U before the first step
+        writeFromGas(runTime.timeIndex());
+    }
+
+    // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
+
+    Info<< "\nStarting time loop\n" << endl;
+
+    bool stopRequested = false;
+    bool firstCoupledStep = true;
+
+    while (runTime.run())
+    {
+        const label next = runTime.timeIndex() + 1;
+        logThisStep = (next % logInterval == 0);
+        solverPerformance::debug = logThisStep ? 1 : 0;
+        SolverPerformance<vector>::debug = logThisStep ? 1 : 0;
+
+        if (coupled)
+        {
+            const std::string inPath =
+                exchDir/sandExchange::stepFileName("to_gas", next);
+            double t0 = sandExchange::now();
+            const sandExchange::WaitResult res =
+                sandExchange::waitForFile(inPath, stopPath, timeout, couplerPid);
+            tWait += sandExchange::now() - t0;
+
+            if (res == sandExchange::waitStop)
+            {
+                Info<< "Stop requested by the coupler (" << stopPath
+                    << ") before step " << next << nl << endl;
+                stopRequested = true;
+                break;
+            }
+            else if (res == sandExchange::waitTimeout)
+            {
+                FatalErrorInFunction
+                    << "no input from the coupler within " << timeout
+                    << " s: waited for " << inPath
+                    << ". The coupler is stuck or gone; giving up at time "
+                    << runTime.timeName() << exit(FatalError);
+            }
+            else if (res == sandExchange::waitPeerGone)
+            {
+                FatalErrorInFunction
+                    << "the coupler process (pid " << couplerPid
+                    << ") is gone while sandFoam waited for " << inPath
+                    << "; giving up at time " << runTime.timeName()
+                    << exit(FatalError);
+            }
+
+            t0 = sandExchange::now();
+            double inTime = 0;
+            const std::string err = sandExchange::readRecord
+            (
+                inPath, sandExchange::kindToGas, next, std::uint64_t(nCells),
+                sandExchange::toGasCols, buf, inTime
+            );
+            if (!err.empty())
+            {
+                FatalErrorInFunction
+                    << "bad exchange file: " << err << exit(FatalError);
+            }
+            std::remove(inPath.c_str());
+            tRead += sandExchange::now() - t0;
+
+            ++runTime;
+
+            const scalar dt = runTime.deltaTValue();
+            if (mag(inTime - runTime.value()) > 1e-3*dt)
+            {
+                FatalErrorInFunction
+                    << inPath << " is for time " << inTime
+                    << " but step " << next << " of sandFoam is at time "
+                    << runTime.value() << " (deltaT " << dt
+                    << "): the coupler's fluid time step differs from"
+                    << " controlDict deltaT" << exit(FatalError);
+            }
+
+            t0 = sandExchange::now();
+            scalarField& a = alpha.primitiveFieldRef();
+            scalarField& K = Ksl.primitiveFieldRef();
+            vectorField& S = Sdrag.primitiveFieldRef();
+            for (label i = 0; i < nCells; ++i)
+            {
+                const double* row =
+                    buf.data() + std::size_t(i)*sandExchange::toGasCols;
+                if (!(row[0] > 0 && row[0] <= 1 + 1e-12) || row[1] < 0)
+                {
+                    FatalErrorInFunction
+                        << inPath << ": cell " << i << " has alpha = " << row[0]
+                        << " (must lie in (0, 1]) and Ksl = " << row[1]
+                        << " (must be >= 0)" << exit(FatalError);
+                }
+                a[i] = row[0];
+                K[i] = row[1];
+                S[i] = vector(row[2], row[3], row[4]);
+            }
+            alpha.correctBoundaryConditions();
+            Ksl.correctBoundaryConditions();
+            Sdrag.correctBoundaryConditions();
+
+            if (firstCoupledStep)
+            {
+                // no d(alpha)/dt from the defaults to the first real field
+                alpha.oldTime() = alpha;
+                firstCoupledStep = false;
+            }
+
+            dAlphadt = fvc::ddt(alpha);
+            if (p.needReference())
+            {
+                // A closed domain needs a compatible source: the total gas
+                // volume cannot change. Remove the (round-off sized, if the
+                // coupler conserves particle volume) mean.
+                const scalar mean =
+                    gSum(dAlphadt.primitiveField()*mesh.V())/gSum(mesh.V());
+                dAlphadt.primitiveFieldRef() -= mean;
+            }
+        }
+        else
+        {
+            ++runTime;
+        }
+
+        if (logThisStep)
+        {
+            Info<< "Time = " << runTime.timeName() << nl << endl;
+        }
+
+        const double tSolve0 = sandExchange::now();
+
+        // --- Pressure-velocity PIMPLE corrector loop
+        while (pimple.loop())
+        {
+            #include "UEqn.H"
+
+            // --- Pressure corrector loop
+            while (pimple.correct())
+            {
+                #include "pEqn.H"
+            }
+
+            if (pimple.turbCorr())
+            {
+                laminarTransport.correct();
+                turbulence->correct();
+            }
+        }
+
+        nuEff = turbulence->nuEff();
+
+        if (coupled)
+        {
+            tSolve += sandExchange::now() - tSolve0;
+            writeFromGas(runTime.timeIndex());
+            ++nCoupledSteps;
+        }
+
+        runTime.write();
+
+        if (logThisStep)
+        {
+            runTime.printExecutionTime(Info);
+        }
+    }
+
+    if (stopRequested && !runTime.writeTime())
+    {
+        runTime.writeNow();
+    }
+
+    if (coupled)
+    {
+        Info<< "sandFoam coupled timing: steps " << nCoupledSteps
+            << " wait " << tWait << " s read " << tRead
+            << " s write " << tWrite << " s solve " << tSolve << " s" << endl;
+    }
+
+    Info<< "End\n" << endl;
+
+    return 0;
+}
+
+
+// ************************************************************************* //

@@ -1,0 +1,87 @@
+"""The ``sandstorm`` command line."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from .errors import SandstormError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__,
+                  pretty_exceptions_enable=False)
+
+
+def _fail(exc: SandstormError) -> None:
+    typer.echo(f"error: {exc}", err=True)
+    raise typer.Exit(exc.exit_code)
+
+
+@app.command()
+def render(
+    scene: Path = typer.Argument(..., help="scene file or case directory"),
+    outdir: Path = typer.Argument(..., help="run directory to write"),
+    dem: str = typer.Option("liggghts", help="DEM solver: liggghts or reference"),
+) -> None:
+    """Write the run directory (decks, OpenFOAM case, run.json) without running."""
+    from .rundir import prepare_run_dir, render_run_files, write_files
+    from .scene import load_scene, resolve_scene_path
+
+    try:
+        path = resolve_scene_path(scene)
+        sc = load_scene(path)
+        files = render_run_files(sc, str(path), dem)
+        write_files(files, prepare_run_dir(outdir))
+    except SandstormError as exc:
+        _fail(exc)
+    for rel in sorted(files):
+        typer.echo(f"wrote {outdir / rel}")
+
+
+@app.command()
+def run(
+    scene: Path = typer.Argument(..., help="scene file or case directory"),
+    out: Optional[Path] = typer.Option(None, "--out", help="run directory (default runs/<scene name>)"),
+    dem: str = typer.Option("liggghts", help="DEM solver: liggghts or reference"),
+    progress: Optional[bool] = typer.Option(None, "--progress/--no-progress", help="progress bar (default: on a terminal)"),
+) -> None:
+    """Run a scene and write log, VTK time series (.pvd) and summary.json."""
+    from .run import run_scene
+    from .summary import summary_lines
+
+    try:
+        summary = run_scene(scene, out, dem, show_progress=progress)
+    except SandstormError as exc:
+        _fail(exc)
+    for line in summary_lines(summary):
+        typer.echo(line)
+    typer.echo(f"run directory: {summary['run_dir']} (open particles.pvd in ParaView)")
+
+
+@app.command()
+def effects(scene: Path = typer.Argument(..., help="scene file or case directory")) -> None:
+    """List the effects a scene asks for (each one adds its own input lines and cost)."""
+    from .effects import EFFECTS, effect_names
+    from .scene import load_scene
+
+    try:
+        names = effect_names(load_scene(scene))
+    except SandstormError as exc:
+        _fail(exc)
+    for e in EFFECTS:
+        mark = "on " if e.name in names else "off"
+        typer.echo(f"{mark}  {e.name:20s} {e.summary}")
+
+
+def main() -> None:
+    try:
+        app()
+    except KeyboardInterrupt:
+        typer.echo("interrupted: solver processes stopped", err=True)
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()

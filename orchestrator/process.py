@@ -1,0 +1,99 @@
+"""External processes that never outlive the orchestrator.
+
+Each solver runs in its own process group; leaving the ``with`` block for any
+reason (error, Ctrl-C) terminates the whole group, then kills it if it does not
+stop within a grace period. An ``atexit`` hook covers abnormal interpreter exits.
+"""
+
+from __future__ import annotations
+
+import atexit
+import os
+import signal
+import subprocess
+from pathlib import Path
+from typing import Mapping, Optional, Sequence
+
+from .errors import SetupError
+
+_LIVE: set["ManagedProcess"] = set()
+GRACE_S = 5.0
+
+
+class ManagedProcess:
+    def __init__(
+        self,
+        argv: Sequence[str],
+        *,
+        cwd: Path,
+        stdout,
+        env: Optional[Mapping[str, str]] = None,
+        name: str = "process",
+        stdin=subprocess.DEVNULL,
+    ):
+        self.argv = list(argv)
+        self.name = name
+        try:
+            self.popen = subprocess.Popen(
+                self.argv,
+                cwd=str(cwd),
+                stdout=stdout,
+                stderr=subprocess.STDOUT,
+                stdin=stdin,
+                env=dict(env) if env is not None else None,
+                start_new_session=True,
+            )
+        except OSError as exc:
+            raise SetupError(f"cannot start {name} ({' '.join(self.argv)}): {exc}") from None
+        _LIVE.add(self)
+
+    @property
+    def pid(self) -> int:
+        return self.popen.pid
+
+    @property
+    def returncode(self) -> Optional[int]:
+        return self.popen.returncode
+
+    def poll(self) -> Optional[int]:
+        rc = self.popen.poll()
+        if rc is not None:
+            _LIVE.discard(self)
+        return rc
+
+    def wait(self, timeout: Optional[float] = None) -> int:
+        rc = self.popen.wait(timeout)
+        _LIVE.discard(self)
+        return rc
+
+    def stop(self) -> None:
+        """Terminate the process group, then kill it after the grace period."""
+        if self.popen.poll() is None:
+            _signal_group(self.popen.pid, signal.SIGTERM)
+            try:
+                self.popen.wait(GRACE_S)
+            except subprocess.TimeoutExpired:
+                _signal_group(self.popen.pid, signal.SIGKILL)
+                self.popen.wait()
+        else:
+            _signal_group(self.popen.pid, signal.SIGKILL)  # stray children of a finished leader
+        _LIVE.discard(self)
+
+    def __enter__(self) -> "ManagedProcess":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+def _signal_group(pid: int, sig: int) -> None:
+    try:
+        os.killpg(pid, sig)
+    except (ProcessLookupError, PermissionError):
+        pass
+
+
+@atexit.register
+def _stop_all() -> None:
+    for proc in list(_LIVE):
+        proc.stop()

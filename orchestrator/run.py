@@ -1,0 +1,58 @@
+"""One DEM run from a scene file: render, execute, read, summarise."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+from typing import Optional
+
+from .dem.registry import make_solver
+from .errors import SandstormError
+from .progress import RunProgress
+from .rundir import prepare_run_dir, render_run_files, write_files
+from .scene import load_scene, resolve_scene_path
+from .summary import summarise, write_summary
+
+STALE_OUTPUTS = ("post", "particles.pvd", "summary.json")
+
+
+def default_run_dir(scene_name: str) -> Path:
+    return Path("runs") / scene_name
+
+
+def run_scene(
+    scene_path: str | Path,
+    out_dir: Optional[Path] = None,
+    dem: str = "liggghts",
+    show_progress: Optional[bool] = None,
+) -> dict:
+    """Run a dry (gas-free) scene with the chosen DEM solver; returns the summary."""
+    path = resolve_scene_path(scene_path)
+    scene = load_scene(path)
+    if scene.gas is not None:
+        raise SandstormError(
+            f"{path}: scene has a [gas] section; coupled gas runs are not available in this version"
+            " of `sandstorm run` (remove [gas] and [coupling] for a dry DEM run)"
+        )
+    run_dir = prepare_run_dir(out_dir or default_run_dir(scene.name))
+    for name in STALE_OUTPUTS:
+        target = run_dir / name
+        if target.is_dir():
+            shutil.rmtree(target)
+        elif target.exists():
+            target.unlink()
+    solver = make_solver(dem, scene)
+    write_files(render_run_files(scene, str(path), dem), run_dir)
+    (run_dir / "post").mkdir(exist_ok=True)
+    with RunProgress(f"{scene.name} ({dem})", scene.time.dem_dt_s, enabled=show_progress) as progress:
+        wall = solver.execute(run_dir, progress=progress)
+    result = solver.read_results(run_dir)
+    if result.particle_count_end != result.particle_count_start:
+        raise SandstormError(
+            f"{run_dir}: {result.particle_count_start - result.particle_count_end} particles were lost"
+            f" ({result.particle_count_start} at start, {result.particle_count_end} at end)"
+        )
+    summary = summarise(scene, result, wall)
+    summary["run_dir"] = str(run_dir)
+    write_summary(run_dir, summary)
+    return summary

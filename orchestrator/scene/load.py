@@ -1,0 +1,147 @@
+"""Reading scene files (TOML) into a validated :class:`Scene`.
+
+Every problem becomes one line naming the field, the value and what is
+allowed; the caller gets a :class:`SceneError`, never a pydantic traceback.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ValidationError
+
+from ..errors import SceneError
+from .model import Scene
+
+SCENE_FILE_NAME = "scene.toml"
+
+
+def resolve_scene_path(path: str | Path) -> Path:
+    """A scene is a TOML file or a case directory holding ``scene.toml``."""
+    p = Path(path)
+    if p.is_dir():
+        p = p / SCENE_FILE_NAME
+    if not p.is_file():
+        raise SceneError(p, ["no such scene file (give a .toml file or a case directory with scene.toml)"])
+    return p
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read and validate a scene file or case directory."""
+    p = resolve_scene_path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SceneError(p, [f"cannot read the file: {exc}"]) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(p, [f"not valid TOML: {exc}"]) from None
+    return scene_from_dict(data, source=p)
+
+
+def scene_from_dict(data: dict[str, Any], source: str | Path = "<scene>") -> Scene:
+    """Validate an already-parsed mapping; ``source`` names it in errors."""
+    try:
+        return Scene.model_validate(data)
+    except ValidationError as exc:
+        raise SceneError(source, [_describe(err, data) for err in exc.errors()]) from None
+
+
+def _describe(err: dict[str, Any], data: dict[str, Any]) -> str:
+    loc = _clean_loc(err["loc"], data)
+    field = ".".join(str(x) for x in loc) or "(top level)"
+    kind = err["type"]
+    msg = err["msg"]
+    if msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    if kind == "missing":
+        return f"{field}: required field is missing{_allowed_hint(loc)}"
+    if kind == "extra_forbidden":
+        return f"{field}: unknown field (value {_show(err.get('input'))}){_known_fields(loc)}"
+    if kind == "union_tag_invalid" or kind == "union_tag_not_found":
+        return f"{field}: contact.law = {_show(_lookup(data, loc + ('law',)))} is not a known law; allowed: 'hertz', 'hooke/stiffness'"
+    if kind == "value_error" and not loc:
+        return msg
+    value = err.get("input")
+    if kind == "value_error":
+        return f"[{field}] {msg}"
+    return f"{field} = {_show(value)}: {msg.lower() if msg[:5] == 'Input' else msg}"
+
+
+def _clean_loc(loc: tuple, data: dict[str, Any]) -> tuple:
+    """Drop pydantic's union-tag element (``contact.hertz.x`` -> ``contact.x``)."""
+    out = []
+    for i, part in enumerate(loc):
+        if i == 1 and loc[0] == "contact" and part in ("hertz", "hooke/stiffness"):
+            continue
+        out.append(part)
+    return tuple(out)
+
+
+def _lookup(data: Any, loc: tuple) -> Any:
+    for part in loc:
+        try:
+            data = data[part]
+        except (KeyError, IndexError, TypeError):
+            return None
+    return data
+
+
+def _model_at(loc: tuple) -> type[BaseModel] | None:
+    from .model import HertzContact, HookeStiffnessContact
+
+    model: Any = Scene
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        fields = getattr(model, "model_fields", None)
+        if not fields or part not in fields:
+            if part == "contact":
+                return None
+            return None
+        ann = fields[part].annotation
+        model = _unwrap(ann)
+        if model is None:
+            return None
+        if part == "contact":
+            return None
+    return model if isinstance(model, type) and issubclass(model, BaseModel) else None
+
+
+def _unwrap(ann: Any) -> Any:
+    args = getattr(ann, "__args__", None)
+    if isinstance(ann, type) and issubclass(ann, BaseModel):
+        return ann
+    if args:
+        for a in args:
+            u = _unwrap(a)
+            if u is not None:
+                return u
+    return None
+
+
+def _known_fields(loc: tuple) -> str:
+    model = _model_at(loc[:-1])
+    if model is None:
+        return ""
+    return "; allowed fields: " + ", ".join(model.model_fields)
+
+
+def _allowed_hint(loc: tuple) -> str:
+    model = _model_at(loc[:-1])
+    if model is None or loc[-1] not in model.model_fields:
+        return ""
+    desc = model.model_fields[loc[-1]].description
+    return f" ({desc})" if desc else ""
+
+
+def _show(value: Any) -> str:
+    if isinstance(value, str):
+        return repr(value)
+    if isinstance(value, dict):
+        return "{...}"
+    text = repr(value)
+    return text if len(text) < 60 else text[:57] + "..."

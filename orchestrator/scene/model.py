@@ -1,0 +1,287 @@
+"""The scene: a validated, immutable description of one simulation.
+
+Units are SI and carried in field names (``_m``, ``_s``, ``_kg_m3``, ``_pa`` ...).
+Coordinates: x streamwise (periodic), y vertical (gravity along -y), z spanwise.
+In 2D the particles are spheres moving in the x-y plane (a slab one diameter deep).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal, Optional, Union
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+Positive = Annotated[float, Field(gt=0)]
+NonNegative = Annotated[float, Field(ge=0)]
+Vector3 = tuple[float, float, float]
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+
+class Domain(_Frozen):
+    """The box: x in [0, length_x_m], y in [0, height_y_m]."""
+
+    dimension: Literal["2d", "3d"] = "2d"
+    length_x_m: Positive
+    height_y_m: Positive
+    depth_z_m: Optional[Positive] = Field(
+        None, description="3D slab depth; not allowed in 2D (the slab is one diameter deep)"
+    )
+    periodic_x: bool = True
+    z_boundary: Literal["periodic", "walls"] = Field(
+        "periodic", description="3D only: periodic z or frictional walls at z = 0 and depth"
+    )
+
+    @model_validator(mode="after")
+    def _check(self) -> "Domain":
+        if self.dimension == "2d" and self.depth_z_m is not None:
+            raise ValueError(
+                f"depth_z_m = {self.depth_z_m} is only allowed with dimension = '3d'"
+                " (a 2D slab is one particle diameter deep)"
+            )
+        if self.dimension == "3d" and self.depth_z_m is None:
+            raise ValueError("depth_z_m is required with dimension = '3d'")
+        return self
+
+
+class ExplicitParticle(_Frozen):
+    position_m: Vector3
+    velocity_m_s: Vector3 = (0.0, 0.0, 0.0)
+    angular_velocity_rad_s: Vector3 = (0.0, 0.0, 0.0)
+
+
+class Particles(_Frozen):
+    """Monodisperse spheres and how they are placed at t = 0."""
+
+    count: Annotated[int, Field(ge=1, le=10_000_000)]
+    diameter_m: Annotated[float, Field(gt=0, lt=1.0)]
+    density_kg_m3: Annotated[float, Field(gt=0, le=30_000)]
+    placement: Literal["random", "lattice", "explicit"] = "random"
+    fill_y_min_m: Optional[NonNegative] = Field(None, description="lowest centre height of the fill region")
+    fill_y_max_m: Optional[Positive] = Field(None, description="highest centre height of the fill region")
+    seed: Annotated[int, Field(ge=0)] = 12345
+    initial_velocity_m_s: Vector3 = (0.0, 0.0, 0.0)
+    rotation: bool = Field(True, description="integrate angular velocity (I = m d^2 / 10)")
+    explicit: tuple[ExplicitParticle, ...] = ()
+
+    @model_validator(mode="after")
+    def _check(self) -> "Particles":
+        if self.placement == "explicit":
+            if len(self.explicit) != self.count:
+                raise ValueError(
+                    f"placement = 'explicit' needs one [[particles.explicit]] entry per particle:"
+                    f" count = {self.count} but {len(self.explicit)} given"
+                )
+        elif self.explicit:
+            raise ValueError(
+                f"[[particles.explicit]] entries are only allowed with placement = 'explicit'"
+                f" (placement = '{self.placement}')"
+            )
+        if (
+            self.fill_y_min_m is not None
+            and self.fill_y_max_m is not None
+            and self.fill_y_min_m >= self.fill_y_max_m
+        ):
+            raise ValueError(
+                f"fill_y_min_m = {self.fill_y_min_m} must be below fill_y_max_m = {self.fill_y_max_m}"
+            )
+        return self
+
+    @property
+    def radius_m(self) -> float:
+        return 0.5 * self.diameter_m
+
+    @property
+    def mass_kg(self) -> float:
+        """Mass of one sphere (also in 2D: the slab holds spheres, not disks)."""
+        return self.density_kg_m3 * math.pi * self.diameter_m**3 / 6.0
+
+    @property
+    def inertia_kg_m2(self) -> float:
+        return self.mass_kg * self.diameter_m**2 / 10.0
+
+
+class HertzContact(_Frozen):
+    """Hertz-Mindlin soft spheres with tangential history and Coulomb limit (LIGGGHTS `hertz`)."""
+
+    law: Literal["hertz"]
+    youngs_modulus_pa: Annotated[float, Field(gt=5e6, le=1e13, description="LIGGGHTS requires > 5e6 Pa")]
+    poisson_ratio: Annotated[float, Field(gt=-1.0, lt=0.5)]
+    restitution: Annotated[float, Field(gt=0.0, le=1.0)]
+    friction: NonNegative
+    rolling_friction: Optional[NonNegative] = None
+
+
+class HookeStiffnessContact(_Frozen):
+    """Linear spring-dashpot with given stiffness and absolute damping (LIGGGHTS `hooke/stiffness`)."""
+
+    law: Literal["hooke/stiffness"]
+    kn_n_m: Positive
+    kt_n_m: NonNegative
+    gamman_kg_s: NonNegative = Field(description="normal damping, N s/m (the seed's eta)")
+    gammat_kg_s: NonNegative = Field(description="tangential damping, N s/m")
+    friction: NonNegative
+    rolling_friction: Optional[NonNegative] = None
+
+
+Contact = Annotated[Union[HertzContact, HookeStiffnessContact], Field(discriminator="law")]
+
+
+class Time(_Frozen):
+    dem_dt_s: Annotated[float, Field(gt=0, lt=1e-2)]
+    duration_s: Positive
+
+    @model_validator(mode="after")
+    def _check(self) -> "Time":
+        if self.duration_s < self.dem_dt_s:
+            raise ValueError(f"duration_s = {self.duration_s} is shorter than one step dem_dt_s = {self.dem_dt_s}")
+        if self.duration_s / self.dem_dt_s > 2e9:
+            raise ValueError(
+                f"duration_s / dem_dt_s = {self.duration_s / self.dem_dt_s:.3g} steps; at most 2e9 allowed"
+            )
+        return self
+
+    @property
+    def steps(self) -> int:
+        return int(round(self.duration_s / self.dem_dt_s))
+
+
+class Output(_Frozen):
+    particles_interval_s: Positive
+    thermo_interval_s: Optional[Positive] = Field(None, description="log line interval; default = particles interval / 10")
+    contacts: bool = Field(False, description="also dump per-contact forces (VTK) at each particle output")
+
+
+class Gravity(_Frozen):
+    acceleration_m_s2: Positive = 9.81
+
+
+class Walls(_Frozen):
+    """Flat frictional walls using the particle contact law."""
+
+    bottom: bool = True
+    top: bool = False
+
+
+class Bed(_Frozen):
+    frozen_below_m: Positive = Field(description="particles whose centre starts below this height never move")
+
+
+class GasMesh(_Frozen):
+    cells_x: Annotated[int, Field(ge=1, le=100_000)]
+    cells_y: Annotated[int, Field(ge=1, le=100_000)]
+    cells_z: Annotated[int, Field(ge=1, le=100_000)] = Field(1, description="3D only; 2D has one cell of depth d_p")
+    grading_y: Annotated[float, Field(gt=0, le=1000)] = Field(
+        1.0, description="top cell height / bottom cell height (>1 refines toward the bed)"
+    )
+
+
+class Gas(_Frozen):
+    density_kg_m3: Positive = 1.2
+    viscosity_pa_s: Positive = 1.785e-5
+    turbulence: Literal["k-epsilon", "laminar"] = "k-epsilon"
+    top_shear_stress_pa: Optional[Positive] = None
+    friction_velocity_m_s: Optional[Positive] = None
+    mesh: GasMesh
+
+    @model_validator(mode="after")
+    def _check(self) -> "Gas":
+        if (self.top_shear_stress_pa is None) == (self.friction_velocity_m_s is None):
+            raise ValueError(
+                "give exactly one of top_shear_stress_pa and friction_velocity_m_s"
+                f" (got top_shear_stress_pa = {self.top_shear_stress_pa},"
+                f" friction_velocity_m_s = {self.friction_velocity_m_s})"
+            )
+        return self
+
+    @property
+    def shear_stress_pa(self) -> float:
+        if self.top_shear_stress_pa is not None:
+            return self.top_shear_stress_pa
+        return self.density_kg_m3 * self.friction_velocity_m_s**2
+
+    @property
+    def u_star_m_s(self) -> float:
+        return math.sqrt(self.shear_stress_pa / self.density_kg_m3)
+
+
+class Coupling(_Frozen):
+    drag_law: Literal["di-felice", "schiller-naumann", "gidaspow"] = "di-felice"
+    void_fraction: Literal["centre", "smoothed"] = "centre"
+    fluid_dt_s: Positive
+    dem_steps_per_fluid_step: Annotated[int, Field(ge=1, le=100_000)] = 10
+    two_way: bool = True
+    alpha_min: Annotated[float, Field(gt=0, lt=1)] = 0.3
+
+
+class Scene(_Frozen):
+    """One simulation, as read from a scene file."""
+
+    name: Annotated[str, Field(min_length=1, max_length=80, pattern=r"^[A-Za-z0-9_.-]+$")]
+    description: str = ""
+    domain: Domain
+    particles: Particles
+    contact: Contact
+    time: Time
+    output: Output
+    gravity: Optional[Gravity] = None
+    walls: Walls = Walls()
+    bed: Optional[Bed] = None
+    gas: Optional[Gas] = None
+    coupling: Optional[Coupling] = None
+
+    @model_validator(mode="after")
+    def _check(self) -> "Scene":
+        d = self.particles.diameter_m
+        dom = self.domain
+        if dom.length_x_m < 2 * d:
+            raise ValueError(f"domain.length_x_m = {dom.length_x_m} must be at least 2 particle diameters ({2 * d:g} m)")
+        if dom.height_y_m < 2 * d:
+            raise ValueError(f"domain.height_y_m = {dom.height_y_m} must be at least 2 particle diameters ({2 * d:g} m)")
+        if dom.depth_z_m is not None and dom.depth_z_m < d:
+            raise ValueError(f"domain.depth_z_m = {dom.depth_z_m} must be at least one particle diameter ({d:g} m)")
+        p = self.particles
+        for name in ("fill_y_min_m", "fill_y_max_m"):
+            v = getattr(p, name)
+            if v is not None and v > dom.height_y_m:
+                raise ValueError(f"particles.{name} = {v} lies above domain.height_y_m = {dom.height_y_m}")
+        if self.output.particles_interval_s > self.time.duration_s:
+            raise ValueError(
+                f"output.particles_interval_s = {self.output.particles_interval_s} is longer than"
+                f" time.duration_s = {self.time.duration_s}"
+            )
+        if self.output.particles_interval_s < self.time.dem_dt_s:
+            raise ValueError(
+                f"output.particles_interval_s = {self.output.particles_interval_s} is shorter than"
+                f" time.dem_dt_s = {self.time.dem_dt_s}"
+            )
+        if self.bed is not None and self.bed.frozen_below_m >= dom.height_y_m:
+            raise ValueError(
+                f"bed.frozen_below_m = {self.bed.frozen_below_m} must be below domain.height_y_m = {dom.height_y_m}"
+            )
+        if self.coupling is not None and self.gas is None:
+            raise ValueError("[coupling] needs a [gas] section: there is no gas to couple to")
+        if self.coupling is not None:
+            ratio = self.coupling.fluid_dt_s / self.time.dem_dt_s
+            if abs(ratio - self.coupling.dem_steps_per_fluid_step) > 1e-6 * ratio:
+                raise ValueError(
+                    f"coupling.fluid_dt_s = {self.coupling.fluid_dt_s} must equal"
+                    f" coupling.dem_steps_per_fluid_step ({self.coupling.dem_steps_per_fluid_step})"
+                    f" x time.dem_dt_s ({self.time.dem_dt_s}) = "
+                    f"{self.coupling.dem_steps_per_fluid_step * self.time.dem_dt_s:g}"
+                )
+        if self.walls.top and self.particles.placement != "explicit":
+            top = p.fill_y_max_m if p.fill_y_max_m is not None else dom.height_y_m - p.radius_m
+            if top > dom.height_y_m - p.radius_m:
+                raise ValueError(
+                    f"particles.fill_y_max_m = {top} puts particles through the top wall at {dom.height_y_m}"
+                )
+        return self
+
+    @property
+    def depth_m(self) -> float:
+        """Slab depth: the particle diameter in 2D, depth_z_m in 3D."""
+        return self.domain.depth_z_m if self.domain.depth_z_m is not None else self.particles.diameter_m

@@ -1,0 +1,75 @@
+"""The short summary of a finished run: ``summary.json`` and a few printed lines."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .bed import measure_bed
+from .dem.base import DemResult
+from .output.contacts import read_contacts
+from .output.particles import read_particles
+from .rundir import write_atomic
+from .scene import Scene
+
+SUMMARY_FILE = "summary.json"
+
+
+def summarise(scene: Scene, result: DemResult, wall_time_s: float) -> dict:
+    step, path = result.snapshots[-1]
+    frame = read_particles(path, step)
+    speed = np.linalg.norm(frame.velocity_m_s, axis=1)
+    ke = 0.5 * float(np.sum(frame.mass_kg * speed**2))
+    out: dict = {
+        "scene": scene.name,
+        "solver": result.solver,
+        "steps": result.steps,
+        "simulated_time_s": result.steps * scene.time.dem_dt_s,
+        "wall_time_s": wall_time_s,
+        "particles_start": result.particle_count_start,
+        "particles_end": result.particle_count_end,
+        "particles_lost": result.particle_count_start - result.particle_count_end,
+        "snapshots": len(result.snapshots),
+        "final_kinetic_energy_j": ke,
+        "final_max_speed_m_s": float(speed.max()) if speed.size else 0.0,
+        "particle_mass_kg_min": float(frame.mass_kg.min()),
+        "particle_mass_kg_max": float(frame.mass_kg.max()),
+    }
+    if scene.gravity is not None and frame.count > 20:
+        out.update(measure_bed(scene, frame).as_dict())
+    if result.contact_snapshots:
+        cstep, cpath = result.contact_snapshots[-1]
+        contacts = read_contacts(cpath)
+        out["final_contacts"] = contacts.count
+        out["final_coordination_number"] = 2.0 * contacts.count / max(frame.count, 1)
+    out.update(result.extra)
+    return out
+
+
+def write_summary(run_dir: Path, summary: dict) -> None:
+    write_atomic(Path(run_dir) / SUMMARY_FILE, json.dumps(summary, indent=2) + "\n")
+
+
+def summary_lines(summary: dict) -> list[str]:
+    lines = [
+        f"scene {summary['scene']} with {summary['solver']}: {summary['steps']} steps,"
+        f" {summary['simulated_time_s']:.4g} s simulated in {summary['wall_time_s']:.1f} s wall time",
+        f"particles: {summary['particles_start']} at start, {summary['particles_end']} at end"
+        f" ({summary['particles_lost']} lost)",
+        f"final kinetic energy {summary['final_kinetic_energy_j']:.3e} J,"
+        f" max speed {summary['final_max_speed_m_s']:.3g} m/s",
+    ]
+    if "bed_surface_height_m" in summary:
+        pf = summary["packing_fraction_volume"]
+        area = summary.get("packing_fraction_area_2d")
+        extra = f", area fraction {area:.3f}" if area is not None else ""
+        lines.append(
+            f"bed: surface at {summary['bed_surface_height_m'] * 1e3:.2f} mm, packing fraction {pf:.3f}{extra}"
+        )
+    if "final_contacts" in summary:
+        lines.append(
+            f"contacts: {summary['final_contacts']} (coordination number {summary['final_coordination_number']:.2f})"
+        )
+    return lines

@@ -1,0 +1,229 @@
+#!/usr/bin/env bash
+# Build the project's OpenFOAM application `sandFoam` (openfoam/sandFoam) with wmake.
+#
+# Idempotent and cached: the binary goes to $CACHE/bin/sandFoam together with a
+# stamp holding the sha256 of the application source; when the stamp matches,
+# this script exits at once.
+#
+# Two ways to build:
+#   * a full OpenFOAM is sourced (WM_PROJECT_DIR set and wmake on PATH):
+#     build against it;
+#   * otherwise (Debian packages `openfoam`/`libopenfoam` v1912, which ship no
+#     headers and no wmake): fetch Debian's own source package of the same
+#     version, build wmake from it, link the include trees (wmakeLnInclude) and
+#     build the application against the installed /usr/lib/lib*.so.
+#
+# Output is a line or two of "[setup] ..."; the full log is $CACHE/build-openfoam-app.log.
+# Environment: XDG_CACHE_HOME (cache root), SANDSTORM_BUILD_JOBS (default 1),
+# SANDSTORM_FORCE_BUILD=1 (ignore the stamp).
+set -euo pipefail
+
+HERE=$(cd "$(dirname "$0")" && pwd)
+ROOT=$(cd "$HERE/.." && pwd)
+APP_SRC="$ROOT/openfoam/sandFoam"
+CACHE="${XDG_CACHE_HOME:-$HOME/.cache}/sandstorm"
+BIN_DIR="$CACHE/bin"
+BIN="$BIN_DIR/sandFoam"
+STAMP="$BIN_DIR/sandFoam.sha256"
+LOG="$CACHE/build-openfoam-app.log"
+SRC_CACHE="$CACHE/openfoam-src"
+JOBS="${SANDSTORM_BUILD_JOBS:-1}"
+
+say() { printf '[setup] %s\n' "$*"; }
+
+if [ ! -d "$APP_SRC" ]; then
+  say "no OpenFOAM application source at openfoam/sandFoam; nothing to build"
+  exit 0
+fi
+
+# sha256 over the names and contents of every source file of the application.
+app_hash() {
+  (cd "$APP_SRC" && find . -type f \( -name '*.C' -o -name '*.H' -o -path './Make/files' -o -path './Make/options' \) \
+      -print | LC_ALL=C sort | while read -r f; do printf '%s\n' "$f"; cat "$f"; done) | sha256sum | cut -d' ' -f1
+}
+WANT=$(app_hash)
+
+if [ "${SANDSTORM_FORCE_BUILD:-0}" != 1 ] && [ -x "$BIN" ] && [ "$(cat "$STAMP" 2>/dev/null)" = "$WANT" ]; then
+  exit 0
+fi
+
+mkdir -p "$CACHE" "$BIN_DIR"
+: > "$LOG"
+START=$(date +%s)
+
+fail() {
+  say "building sandFoam failed: $*"
+  say "last 30 lines of $LOG:"
+  tail -n 30 "$LOG" | sed 's/^/    /'
+  exit 1
+}
+
+log() { printf '==> %s\n' "$*" >> "$LOG"; }
+
+as_root() {
+  if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi
+}
+
+# ---------------------------------------------------------------------------
+# Debian: a source tree with wmake and the header trees of the installed version
+# ---------------------------------------------------------------------------
+debian_version() {
+  dpkg-query -W -f='${Version}' libopenfoam 2>/dev/null || true
+}
+# version of the source package the installed binaries were built from (drops a binNMU "+bN")
+debian_source_version() {
+  dpkg-query -W -f='${source:Version}' libopenfoam 2>/dev/null || true
+}
+
+# Write a deb-src entry (deb822) mirroring the first Debian "deb" entry of the
+# system sources, unless apt already knows a deb-src for the openfoam package.
+ensure_deb_src() {
+  local target=/etc/apt/sources.list.d/sandstorm-deb-src.sources
+  if [ -f "$target" ]; then return 0; fi
+  if grep -rqsE '^(Types:.*deb-src|deb-src )' /etc/apt/sources.list /etc/apt/sources.list.d/ 2>/dev/null; then
+    return 0
+  fi
+  local src=/etc/apt/sources.list.d/debian.sources uris="" signed=""
+  if [ -f "$src" ]; then
+    # first stanza whose URIs point at a Debian archive that is not the security one
+    uris=$(awk '/^URIs:/ && $2 !~ /security/ {print $2; exit}' "$src")
+    signed=$(awk '/^Signed-By:/ {print $2; exit}' "$src")
+  elif [ -f /etc/apt/sources.list ]; then
+    uris=$(awk '$1 == "deb" && $0 !~ /security/ { for (i = 2; i <= NF; i++) if ($i ~ /^(https?|file|mirror)/) { print $i; exit } }' /etc/apt/sources.list)
+  fi
+  [ -n "$uris" ] || uris=http://deb.debian.org/debian
+  [ -n "$signed" ] || signed=/usr/share/keyrings/debian-archive-keyring.gpg
+  log "writing $target (URIs: $uris)"
+  as_root tee "$target" >/dev/null <<EOF
+# Added by sandstorm scripts/build-openfoam-app.sh: Debian's source of OpenFOAM
+# (headers and wmake, which the binary packages do not ship).
+Types: deb-src
+URIs: $uris
+Suites: bookworm
+Components: main
+Signed-By: $signed
+EOF
+  log "apt-get update"
+  as_root apt-get update >> "$LOG" 2>&1 || fail "apt-get update"
+}
+
+prepare_debian_tree() {
+  local version tree ready
+  version=$(debian_version)
+  [ -n "$version" ] || fail "the Debian package libopenfoam is not installed (run scripts/setup.sh)"
+  ready="$SRC_CACHE/.ready-$version"
+  if [ -f "$ready" ]; then
+    TREE=$(cat "$ready")
+    [ -x "$TREE/wmake/wmake" ] && return 0
+  fi
+  say "preparing OpenFOAM headers and wmake from Debian's source package (once; takes minutes)"
+  mkdir -p "$SRC_CACHE/download"
+  if ! ls "$SRC_CACHE"/download/openfoam_*.dsc >/dev/null 2>&1; then
+    ensure_deb_src
+    local srcversion
+    srcversion=$(debian_source_version)
+    log "apt-get source --download-only openfoam=$srcversion"
+    (cd "$SRC_CACHE/download" && apt-get source --download-only "openfoam=$srcversion") >> "$LOG" 2>&1 \
+      || (cd "$SRC_CACHE/download" && apt-get source --download-only openfoam) >> "$LOG" 2>&1 \
+      || fail "apt-get source --download-only openfoam"
+  fi
+  local dsc
+  dsc=$(ls "$SRC_CACHE"/download/openfoam_*.dsc | head -n1)
+  tree="$SRC_CACHE/openfoam-$version"
+  rm -rf "$tree" "$tree.tmp"
+  if command -v dpkg-source >/dev/null 2>&1; then
+    # unpacks the upstream tarball and applies Debian's patches (the ones the libraries were built with)
+    log "dpkg-source -x $dsc"
+    dpkg-source --no-check -x "$dsc" "$tree.tmp" >> "$LOG" 2>&1 || fail "dpkg-source -x $dsc"
+  else
+    local orig
+    orig=$(ls "$SRC_CACHE"/download/openfoam_*.orig.tar.* | head -n1)
+    mkdir -p "$tree.tmp"
+    log "tar -xf $orig"
+    tar -xf "$orig" -C "$tree.tmp" --strip-components=1 >> "$LOG" 2>&1 || fail "unpacking $orig"
+    local deb
+    deb=$(ls "$SRC_CACHE"/download/openfoam_*.debian.tar.* 2>/dev/null | head -n1 || true)
+    if [ -n "$deb" ]; then
+      tar -xf "$deb" -C "$tree.tmp" >> "$LOG" 2>&1 || fail "unpacking $deb"
+      if [ -f "$tree.tmp/debian/patches/series" ]; then
+        while read -r p _; do
+          case "$p" in ''|'#'*) continue ;; esac
+          (cd "$tree.tmp" && patch -p1 -N < "debian/patches/$p") >> "$LOG" 2>&1 || fail "applying debian/patches/$p"
+        done < "$tree.tmp/debian/patches/series"
+      fi
+    fi
+  fi
+  mv "$tree.tmp" "$tree"
+  TREE="$tree"
+
+  # wmake itself (a few small C programs) and the lnInclude trees of the libraries we use.
+  (
+    set +eu
+    source_openfoam "$TREE"
+    cd "$TREE/wmake/src" && ./Allmake
+  ) >> "$LOG" 2>&1 || fail "building wmake (wmake/src/Allmake)"
+  (
+    set +eu
+    source_openfoam "$TREE"
+    set -e
+    for lib in OpenFOAM OSspecific/POSIX finiteVolume meshTools fvOptions sampling \
+               TurbulenceModels/turbulenceModels TurbulenceModels/incompressible \
+               transportModels transportModels/incompressible; do
+      [ -d "$TREE/src/$lib" ] || { echo "missing src/$lib"; exit 1; }
+      echo "wmakeLnInclude -u src/$lib"
+      wmakeLnInclude -u "$TREE/src/$lib"
+    done
+  ) >> "$LOG" 2>&1 || fail "wmakeLnInclude"
+  printf '%s\n' "$TREE" > "$ready"
+}
+
+# Source an OpenFOAM bashrc; it is not written for `set -eu` and may return non-zero.
+source_openfoam() {
+  local tree=$1
+  set +eu
+  # shellcheck disable=SC1091
+  source "$tree/etc/bashrc" WM_MPLIB=SYSTEMOPENMPI >/dev/null 2>&1 || true
+  export WM_PROJECT_DIR="$tree"
+}
+
+# ---------------------------------------------------------------------------
+# Build
+# ---------------------------------------------------------------------------
+BUILD_DIR="$CACHE/build/sandFoam"
+rm -rf "$BUILD_DIR"
+mkdir -p "$BUILD_DIR"
+cp -R "$APP_SRC/." "$BUILD_DIR/"
+rm -rf "$BUILD_DIR"/Make/linux* "$BUILD_DIR"/lnInclude
+BIN_TMP="$CACHE/build/bin"
+rm -rf "$BIN_TMP"
+mkdir -p "$BIN_TMP"
+
+if [ -n "${WM_PROJECT_DIR:-}" ] && command -v wmake >/dev/null 2>&1 && [ -d "${WM_PROJECT_DIR}/src/OpenFOAM" ]; then
+  MODE="the sourced OpenFOAM at $WM_PROJECT_DIR"
+  say "building sandFoam against $MODE"
+  (
+    export SANDSTORM_FOAM_BIN="$BIN_TMP"
+    cd "$BUILD_DIR" && wmake -j "$JOBS"
+  ) >> "$LOG" 2>&1 || fail "wmake"
+else
+  command -v dpkg-query >/dev/null 2>&1 || fail "no wmake on PATH and this is not a Debian system: source a full OpenFOAM v1912 first"
+  prepare_debian_tree
+  MODE="Debian's OpenFOAM $(debian_version) (/usr/lib)"
+  say "building sandFoam against $MODE"
+  (
+    set +eu
+    source_openfoam "$TREE"
+    set -e
+    # link against the installed Debian libraries
+    export FOAM_LIBBIN=/usr/lib
+    export FOAM_USER_LIBBIN="$BIN_TMP"
+    export SANDSTORM_FOAM_BIN="$BIN_TMP"
+    command -v wmake
+    cd "$BUILD_DIR" && wmake -j "$JOBS"
+  ) >> "$LOG" 2>&1 || fail "wmake"
+fi
+
+[ -x "$BIN_TMP/sandFoam" ] || fail "wmake finished but $BIN_TMP/sandFoam was not produced"
+mv -f "$BIN_TMP/sandFoam" "$BIN"
+printf '%s\n' "$WANT" > "$STAMP"
+say "built sandFoam in $(( $(date +%s) - START )) s -> $BIN"
