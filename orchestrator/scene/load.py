@@ -51,16 +51,16 @@ def scene_from_dict(data: dict[str, Any], source: str | Path = "<scene>") -> Sce
 
 
 def _describe(err: dict[str, Any], data: dict[str, Any]) -> str:
-    loc = _clean_loc(err["loc"], data)
+    loc = _clean_loc(err["loc"])
     field = ".".join(str(x) for x in loc) or "(top level)"
     kind = err["type"]
     msg = err["msg"]
     if msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]
     if kind == "missing":
-        return f"{field}: required field is missing{_allowed_hint(loc)}"
+        return f"{field}: required field is missing{_allowed_hint(loc, data)}"
     if kind == "extra_forbidden":
-        return f"{field}: unknown field (value {_show(err.get('input'))}){_known_fields(loc)}"
+        return f"{field}: unknown field (value {_show(err.get('input'))}){_known_fields(loc, data)}"
     if kind == "union_tag_invalid" or kind == "union_tag_not_found":
         return f"{field}: contact.law = {_show(_lookup(data, loc + ('law',)))} is not a known law; allowed: 'hertz', 'hooke/stiffness'"
     if kind == "value_error" and not loc:
@@ -71,14 +71,11 @@ def _describe(err: dict[str, Any], data: dict[str, Any]) -> str:
     return f"{field} = {_show(value)}: {msg.lower() if msg[:5] == 'Input' else msg}"
 
 
-def _clean_loc(loc: tuple, data: dict[str, Any]) -> tuple:
+def _clean_loc(loc: tuple) -> tuple:
     """Drop pydantic's union-tag element (``contact.hertz.x`` -> ``contact.x``)."""
-    out = []
-    for i, part in enumerate(loc):
-        if i == 1 and loc[0] == "contact" and part in ("hertz", "hooke/stiffness"):
-            continue
-        out.append(part)
-    return tuple(out)
+    if len(loc) > 1 and loc[0] == "contact" and loc[1] in ("hertz", "hooke/stiffness"):
+        return (loc[0],) + tuple(loc[2:])
+    return tuple(loc)
 
 
 def _lookup(data: Any, loc: tuple) -> Any:
@@ -90,48 +87,45 @@ def _lookup(data: Any, loc: tuple) -> Any:
     return data
 
 
-def _model_at(loc: tuple) -> type[BaseModel] | None:
+def _model_at(loc: tuple, data: dict[str, Any]) -> type[BaseModel] | None:
+    """The schema class of the section at ``loc`` (the contact class follows contact.law)."""
     from .model import HertzContact, HookeStiffnessContact
 
     model: Any = Scene
     for part in loc:
         if isinstance(part, int):
             continue
+        if part == "contact" and model is Scene:
+            law = _lookup(data, ("contact", "law"))
+            model = {"hertz": HertzContact, "hooke/stiffness": HookeStiffnessContact}.get(law)
+            continue
         fields = getattr(model, "model_fields", None)
         if not fields or part not in fields:
-            if part == "contact":
-                return None
             return None
-        ann = fields[part].annotation
-        model = _unwrap(ann)
-        if model is None:
-            return None
-        if part == "contact":
-            return None
+        model = _unwrap(fields[part].annotation)
     return model if isinstance(model, type) and issubclass(model, BaseModel) else None
 
 
 def _unwrap(ann: Any) -> Any:
-    args = getattr(ann, "__args__", None)
+    """The pydantic model inside Optional[...] / tuple[...] annotations, if any."""
     if isinstance(ann, type) and issubclass(ann, BaseModel):
         return ann
-    if args:
-        for a in args:
-            u = _unwrap(a)
-            if u is not None:
-                return u
+    for arg in getattr(ann, "__args__", ()) or ():
+        found = _unwrap(arg)
+        if found is not None:
+            return found
     return None
 
 
-def _known_fields(loc: tuple) -> str:
-    model = _model_at(loc[:-1])
+def _known_fields(loc: tuple, data: dict[str, Any]) -> str:
+    model = _model_at(loc[:-1], data)
     if model is None:
         return ""
     return "; allowed fields: " + ", ".join(model.model_fields)
 
 
-def _allowed_hint(loc: tuple) -> str:
-    model = _model_at(loc[:-1])
+def _allowed_hint(loc: tuple, data: dict[str, Any]) -> str:
+    model = _model_at(loc[:-1], data)
     if model is None or loc[-1] not in model.model_fields:
         return ""
     desc = model.model_fields[loc[-1]].description

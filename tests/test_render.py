@@ -1,0 +1,147 @@
+"""Generated decks: periodic x, effect fragments exactly when asked, no gas unless asked."""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import re
+
+import pytest
+
+from orchestrator.dem.liggghts.deck import liggghts_density, render_data_file, render_deck
+from orchestrator.effects import EFFECTS, effect_names
+from orchestrator.placement import initial_state
+from orchestrator.rundir import render_run_files
+from orchestrator.scene import scene_from_dict
+
+from .conftest import case_dict
+
+
+def _variants():
+    """Scenes switching each optional effect on and off."""
+    base = case_dict("settling")
+    out = {"settling": base}
+    v = copy.deepcopy(base)
+    v["gravity"] = None
+    del v["gravity"]
+    out["no-gravity"] = v
+    v = copy.deepcopy(base)
+    v["walls"] = {"bottom": True, "top": True}
+    out["top-wall"] = v
+    v = copy.deepcopy(base)
+    v["bed"] = {"frozen_below_m": 0.001}
+    out["frozen-bed"] = v
+    v = copy.deepcopy(base)
+    v["particles"]["rotation"] = False
+    out["no-rotation"] = v
+    v = copy.deepcopy(base)
+    v["output"]["contacts"] = False
+    out["no-contacts"] = v
+    v = copy.deepcopy(base)
+    v["domain"].update(dimension="3d", depth_z_m=0.002, z_boundary="walls")
+    out["3d-walls"] = v
+    v = copy.deepcopy(base)
+    v["contact"]["rolling_friction"] = 0.1
+    out["rolling"] = v
+    out["hertz"] = case_dict("binary-collision")
+    return {k: scene_from_dict(d) for k, d in out.items()}
+
+
+VARIANTS = _variants()
+FRAGMENT_EFFECTS = [e for e in EFFECTS if e.deck_fragment]
+
+
+@pytest.mark.parametrize("name", sorted(VARIANTS))
+def test_fragments_present_exactly_when_asked(name):
+    scene = VARIANTS[name]
+    deck = render_deck(scene)
+    asked = effect_names(scene)
+    for effect in FRAGMENT_EFFECTS:
+        marker = f"# --- {effect.name}:"
+        assert (marker in deck) == (effect.name in asked), f"{effect.name} in {name}"
+
+
+def test_every_optional_effect_is_exercised_both_ways():
+    seen_on = set().union(*(effect_names(s) for s in VARIANTS.values()))
+    seen_off = set().union(*({e.name for e in EFFECTS} - effect_names(s) for s in VARIANTS.values()))
+    optional = {e.name for e in FRAGMENT_EFFECTS} - {"box", "integration", "particle-output", "run"}
+    assert optional <= seen_on and optional <= seen_off
+
+
+def test_periodic_x_and_2d():
+    deck = render_deck(VARIANTS["settling"])
+    assert re.search(r"^boundary\s+p f p$", deck, re.M)
+    assert re.search(r"^dimension\s+2$", deck, re.M)
+    assert "enforce2d" in deck
+    assert "thermo_modify   lost error" in deck
+
+
+def test_3d_walls_deck():
+    deck = render_deck(VARIANTS["3d-walls"])
+    assert re.search(r"^boundary\s+p f f$", deck, re.M)
+    assert "zplane 0.0" in deck and "zplane 0.002" in deck
+    assert "enforce2d" not in deck
+
+
+def test_rotation_off_uses_plain_nve():
+    assert re.search(r"fix\s+integrate all nve$", render_deck(VARIANTS["no-rotation"]), re.M)
+    assert "nve/sphere" in render_deck(VARIANTS["settling"])
+
+
+def test_frozen_bed_integrates_only_mobile():
+    deck = render_deck(VARIANTS["frozen-bed"])
+    assert "fix             integrate mobile nve/sphere" in deck
+    assert "block INF INF INF 0.001 INF INF" in deck
+
+
+def test_dry_scene_renders_no_gas_case():
+    files = render_run_files(VARIANTS["settling"])
+    assert not any(k.startswith("gas/") for k in files)
+    assert set(files) == {"in.liggghts", "particles.data", "run.json"}
+    rec = json.loads(files["run.json"])
+    assert "gas" not in rec["effects"] and rec["scene"]["gas"] is None
+
+
+def test_run_json_derived_numbers():
+    scene = VARIANTS["settling"]
+    rec = json.loads(render_run_files(scene)["run.json"])
+    d = rec["derived"]
+    m = 2650 * math.pi * 0.33e-3**3 / 6
+    assert d["particle_mass_kg"] == pytest.approx(m, rel=1e-12)
+    assert d["contact_time_pair_s"] == pytest.approx(math.pi / math.sqrt(1500 / (m / 2) - (0.002 / m) ** 2), rel=1e-12)
+    assert d["dt_over_contact_time"] == pytest.approx(2e-6 / d["contact_time_pair_s"])
+    assert d["steps"] == 125000
+    # PHYSICS.md: e = 0.69 with m_eff = m and 0.59 with m_eff = m/2 (not the paper's 0.85)
+    assert d["restitution_wall"] == pytest.approx(0.69, abs=0.005)
+    assert d["restitution_pair"] == pytest.approx(0.59, abs=0.005)
+
+
+def test_2d_density_gives_sphere_mass():
+    scene = VARIANTS["settling"]
+    r = scene.particles.radius_m
+    assert liggghts_density(scene) * math.pi * r**2 == pytest.approx(scene.particles.mass_kg, rel=1e-12)
+
+
+def test_data_file_full_precision_and_no_overlap():
+    scene = VARIANTS["settling"]
+    state = initial_state(scene)
+    text = render_data_file(scene, state)
+    assert "np.float64" not in text and "2000 atoms" in text
+    pos = state.position_m
+    from scipy.spatial import cKDTree
+
+    lx = scene.domain.length_x_m
+    tree = cKDTree(pos[:, :2] % [lx, 1e9], boxsize=[lx, 1e9])
+    assert not tree.query_pairs(scene.particles.diameter_m)
+    assert pos[:, 1].min() >= scene.particles.fill_y_min_m - 1e-12
+    assert pos[:, 1].max() <= scene.particles.fill_y_max_m + 1e-12
+
+
+def test_strict_undefined_catches_missing_variables():
+    import jinja2
+
+    from orchestrator.templating import render
+
+    with pytest.raises(jinja2.UndefinedError):
+        render("liggghts", "gravity.j2")
