@@ -1,0 +1,121 @@
+"""Gas volume fraction per fluid cell from particle positions.
+
+Cell volumes are those of the gas mesh: dx dy d_p in 2D (the slab is one particle
+diameter deep, as in the seed) and dx dy dz in 3D. Two models:
+
+- ``centre``: each particle's whole volume goes to the cell holding its centre;
+- ``smoothed``: each particle's volume is spread over the cells its sphere overlaps, with
+  the fraction in each cell the product of the exact sphere-slab fractions along x and
+  along y (and z in 3D). The fractions sum to one, so the solid volume is conserved
+  exactly; the product form is exact for cells that cut the sphere in one direction only.
+
+alpha_f = 1 - solid volume / cell volume, then bounded to [alpha_min, 1]; the number of
+cells that needed the bound is returned so callers can report it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def sphere_slab_fraction(centre: np.ndarray, radius: float, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Fraction of a sphere's volume between two planes at lo and hi (along one axis).
+
+    V(s) = pi (r^2 s - s^3 / 3) from -r to s is the cap-integrated volume; the fraction
+    between a and b is (V(b) - V(a)) / (4/3 pi r^3), with a, b clipped to [-r, r].
+    """
+    a = np.clip(lo - centre, -radius, radius)
+    b = np.clip(hi - centre, -radius, radius)
+
+    def cumulative(s):
+        return radius**2 * s - s**3 / 3.0
+
+    return (cumulative(b) - cumulative(a)) / (4.0 / 3.0 * radius**3)
+
+
+@dataclass(frozen=True)
+class VoidFraction:
+    alpha: np.ndarray  # (n_cells,) gas fraction, bounded
+    solid_volume: np.ndarray  # (n_cells,) particle volume per cell, m^3
+    cell_of_particle: np.ndarray  # (N,) cell holding each centre
+    bounded_cells: int  # cells raised to alpha_min
+
+
+def cell_index(mesh, position_m: np.ndarray) -> np.ndarray:
+    """The cell (blockMesh order: x fastest, then y, then z) holding each point."""
+    lx = mesh.x_edges[-1]
+    x = np.mod(position_m[:, 0], lx)
+    i = np.clip(np.searchsorted(mesh.x_edges, x, side="right") - 1, 0, mesh.nx - 1)
+    j = np.clip(np.searchsorted(mesh.y_edges, position_m[:, 1], side="right") - 1, 0, mesh.ny - 1)
+    if mesh.nz > 1:
+        k = np.clip(np.searchsorted(mesh.z_edges, position_m[:, 2], side="right") - 1, 0, mesh.nz - 1)
+    else:
+        k = np.zeros_like(i)
+    return (k * mesh.ny + j) * mesh.nx + i
+
+
+def void_fraction(mesh, position_m, radius_m: float, model: str = "centre", alpha_min: float = 0.3) -> VoidFraction:
+    position_m = np.asarray(position_m, float)
+    n = position_m.shape[0]
+    vp = 4.0 / 3.0 * np.pi * radius_m**3
+    cells = cell_index(mesh, position_m)
+    solid = np.zeros(mesh.n_cells)
+    if model == "centre":
+        np.add.at(solid, cells, vp)
+    elif model == "smoothed":
+        solid = _smoothed(mesh, position_m, radius_m, vp)
+    else:
+        raise ValueError(f"void fraction model {model!r} unknown; allowed: 'centre', 'smoothed'")
+    raw = 1.0 - solid / mesh.volumes()
+    bounded = int(np.count_nonzero(raw < alpha_min))
+    return VoidFraction(np.clip(raw, alpha_min, 1.0), solid, cells, bounded) if n else VoidFraction(
+        np.ones(mesh.n_cells), solid, cells, 0
+    )
+
+
+def _axis_weights(edges, coords, r, periodic_length=None):
+    """(N, 3) neighbour cell offsets -1..+1 around each centre's cell and their slab fractions."""
+    n_cells = len(edges) - 1
+    if periodic_length is not None:
+        coords = np.mod(coords, periodic_length)
+    idx = np.clip(np.searchsorted(edges, coords, side="right") - 1, 0, n_cells - 1)
+    offsets = np.array([-1, 0, 1])
+    nb = idx[:, None] + offsets[None, :]
+    if periodic_length is not None:
+        shift = np.where(nb < 0, periodic_length, np.where(nb >= n_cells, -periodic_length, 0.0))
+        nbw = np.mod(nb, n_cells)
+        lo = edges[nbw] - shift
+        hi = edges[nbw + 1] - shift
+    else:
+        nbw = np.clip(nb, 0, n_cells - 1)
+        lo = np.where(nb < 0, -np.inf, edges[nbw])
+        hi = np.where(nb >= n_cells, np.inf, edges[nbw + 1])
+        lo = np.where(nb == 0, -np.inf, lo)  # the bed-side and top cells take what lies beyond
+        hi = np.where(nb == n_cells - 1, np.inf, hi)
+    w = sphere_slab_fraction(coords[:, None], r, lo, hi)
+    valid = (nb >= 0) & (nb < n_cells) if periodic_length is None else np.ones_like(nb, bool)
+    return nbw, np.where(valid, w, 0.0)
+
+
+def _smoothed(mesh, pos, r, vp):
+    min_dx = min(np.diff(mesh.x_edges).min(), np.diff(mesh.y_edges).min())
+    if 2 * r > min_dx:
+        raise ValueError(
+            f"smoothed void fraction needs cells at least one particle diameter wide: d = {2 * r:g} m,"
+            f" smallest cell {min_dx:g} m"
+        )
+    ix, wx = _axis_weights(mesh.x_edges, pos[:, 0], r, periodic_length=mesh.x_edges[-1])
+    iy, wy = _axis_weights(mesh.y_edges, pos[:, 1], r)
+    solid = np.zeros(mesh.n_cells)
+    if mesh.nz > 1:
+        iz, wz = _axis_weights(mesh.z_edges, pos[:, 2], r)
+    else:
+        iz, wz = np.zeros((pos.shape[0], 1), int), np.ones((pos.shape[0], 1))
+    for a in range(ix.shape[1]):
+        for b in range(iy.shape[1]):
+            for c in range(iz.shape[1]):
+                cell = (iz[:, c] * mesh.ny + iy[:, b]) * mesh.nx + ix[:, a]
+                np.add.at(solid, cell, vp * wx[:, a] * wy[:, b] * wz[:, c])
+    return solid
