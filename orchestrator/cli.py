@@ -75,6 +75,24 @@ def effects(scene: Path = typer.Argument(..., help="scene file or case directory
         typer.echo(f"{mark}  {e.name:20s} {e.summary}")
 
 
+@app.command()
+def check(scene: Path = typer.Argument(..., help="scene file or case directory")) -> None:
+    """Pre-flight checks (time step, overlaps, CFL, drag response, cell size, frozen bed)."""
+    from .preflight import preflight
+    from .scene import load_scene, resolve_scene_path
+
+    try:
+        path = resolve_scene_path(scene)
+        findings = preflight(load_scene(path))
+    except SandstormError as exc:
+        _fail(exc)
+    for f in findings:
+        typer.echo(f"{path}: {f.line()}")
+    n_err = sum(f.level == "error" for f in findings)
+    typer.echo(f"{path}: {n_err} errors, {len(findings) - n_err} warnings")
+    raise typer.Exit(2 if n_err else 0)
+
+
 def main() -> None:
     try:
         app()

@@ -31,6 +31,12 @@ class SceneError(SandstormError):
         super().__init__("\n".join(f"{self.source}: {p}" for p in self.problems))
 
 
+class PreflightError(SandstormError):
+    """A scene passes validation but its numbers would make the run unstable or meaningless."""
+
+    exit_code = 2
+
+
 class SetupError(SandstormError):
     """A required external code or file is not installed or not usable."""
 

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import shutil
+import sys
 from pathlib import Path
 from typing import Optional
 
 from .dem.registry import make_solver
-from .errors import SandstormError
+from .errors import PreflightError, SandstormError
+from .preflight import preflight
 from .progress import RunProgress
 from .rundir import prepare_run_dir, render_run_files, write_files
 from .scene import load_scene, resolve_scene_path
@@ -34,6 +36,12 @@ def run_scene(
             f"{path}: scene has a [gas] section; coupled gas runs are not available in this version"
             " of `sandstorm run` (remove [gas] and [coupling] for a dry DEM run)"
         )
+    findings = preflight(scene)
+    errors = [f for f in findings if f.level == "error"]
+    if errors:
+        raise PreflightError("\n".join(f"{path}: {f.line()}" for f in errors))
+    for f in findings:
+        print(f"{path}: {f.line()}", file=sys.stderr)
     run_dir = prepare_run_dir(out_dir or default_run_dir(scene.name))
     for name in STALE_OUTPUTS:
         target = run_dir / name

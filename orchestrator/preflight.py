@@ -1,0 +1,161 @@
+"""Pre-flight checks: numbers that make a run unstable or meaningless, found before it starts.
+
+Each finding is an error (the run is refused) or a warning, and carries the numbers
+and a suggested value. ``sandstorm check`` prints them; ``sandstorm run`` refuses on errors.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+from .contact_theory import characteristic_impact_speed_m_s, contact_numbers
+from .scene import Scene
+from .scene.model import HertzContact, HookeStiffnessContact
+
+DT_ERROR_FRACTION = 1.0 / 4.0
+"""dt above t_c/4: a contact spans fewer than 4 steps and energy is not conserved."""
+DT_WARN_FRACTION = 1.0 / 10.0
+RAYLEIGH_ERROR_FRACTION = 1.0
+RAYLEIGH_WARN_FRACTION = 0.3
+OVERLAP_ERROR = 0.5
+"""Peak overlap at the characteristic impact speed, in diameters: particles pass through."""
+OVERLAP_WARN = 0.1
+CFL_ERROR = 1.0
+CFL_WARN = 0.5
+LOG_LAW_SPEED_FACTOR = 30.0
+"""U_max ~ 30 u*: a generous bound of the log-law speed at the domain top."""
+
+
+@dataclass(frozen=True)
+class Finding:
+    level: Literal["error", "warning"]
+    code: str
+    message: str
+
+    def line(self) -> str:
+        return f"{self.level}: [{self.code}] {self.message}"
+
+
+def preflight(scene: Scene) -> list[Finding]:
+    out: list[Finding] = []
+    out += _time_step(scene)
+    out += _overlap(scene)
+    out += _frozen_bed(scene)
+    if scene.gas is not None:
+        out += _fluid(scene)
+    return out
+
+
+def _time_step(scene: Scene) -> list[Finding]:
+    nums = contact_numbers(scene)
+    dt = scene.time.dem_dt_s
+    tc = min(nums["contact_time_pair_s"], nums["contact_time_wall_s"])
+    found = []
+    ratio = dt / tc
+    msg = (
+        f"time.dem_dt_s = {dt:.3g} s is t_c/{1 / ratio:.1f} of the contact time t_c = {tc:.3g} s"
+        f" ({scene.contact.law}); suggested dem_dt_s <= {tc * DT_WARN_FRACTION:.3g} s (t_c/10)"
+    )
+    if ratio > DT_ERROR_FRACTION:
+        found.append(Finding("error", "dt-contact", msg))
+    elif ratio > DT_WARN_FRACTION:
+        found.append(Finding("warning", "dt-contact", msg))
+    if isinstance(scene.contact, HertzContact):
+        tr = nums["rayleigh_time_s"]
+        r = dt / tr
+        msg = (
+            f"time.dem_dt_s = {dt:.3g} s is {r:.2f} of the Rayleigh time {tr:.3g} s;"
+            f" suggested dem_dt_s <= {RAYLEIGH_WARN_FRACTION * tr:.3g} s"
+        )
+        if r > RAYLEIGH_ERROR_FRACTION:
+            found.append(Finding("error", "dt-rayleigh", msg))
+        elif r > RAYLEIGH_WARN_FRACTION:
+            found.append(Finding("warning", "dt-rayleigh", msg))
+    return found
+
+
+def _overlap(scene: Scene) -> list[Finding]:
+    p = scene.particles
+    v = characteristic_impact_speed_m_s(scene)
+    m_eff = p.mass_kg / 2.0
+    c = scene.contact
+    if isinstance(c, HookeStiffnessContact):
+        delta = v * math.sqrt(m_eff / c.kn_n_m)
+        fix = f"kn_n_m >= {m_eff * (v / (OVERLAP_WARN * p.diameter_m)) ** 2:.3g} N/m"
+    else:
+        y = c.youngs_modulus_pa / (2.0 * (1.0 - c.poisson_ratio**2))
+        delta = (15.0 * m_eff * v**2 / (16.0 * y * math.sqrt(p.radius_m / 2.0))) ** 0.4
+        scale = (delta / (OVERLAP_WARN * p.diameter_m)) ** 2.5
+        fix = f"youngs_modulus_pa >= {c.youngs_modulus_pa * scale:.3g} Pa"
+    frac = delta / p.diameter_m
+    msg = (
+        f"an impact at {v:.3g} m/s (the largest speed this scene can reach) overlaps"
+        f" {frac:.2f} d = {delta:.3g} m; suggested {fix} for overlaps below {OVERLAP_WARN} d"
+    )
+    if frac > OVERLAP_ERROR:
+        return [Finding("error", "overlap", msg)]
+    if frac > OVERLAP_WARN:
+        return [Finding("warning", "overlap", msg)]
+    return []
+
+
+def _frozen_bed(scene: Scene) -> list[Finding]:
+    if scene.bed is None:
+        return []
+    p = scene.particles
+    dom = scene.domain
+    # a loose random bed (solid fraction 0.55) is as thick as the particles allow at most
+    bed_h = p.count * math.pi * p.diameter_m**3 / 6.0 / (dom.length_x_m * scene.depth_m * 0.55)
+    frozen = scene.bed.frozen_below_m
+    msg = (
+        f"bed.frozen_below_m = {frozen:.3g} m against a bed at most {bed_h:.3g} m thick;"
+        f" suggested frozen_below_m <= {0.3 * bed_h:.3g} m (a third of the bed)"
+    )
+    if frozen >= bed_h:
+        return [Finding("error", "frozen-bed", msg + ": every particle would be frozen")]
+    if frozen > 0.5 * bed_h:
+        return [Finding("warning", "frozen-bed", msg)]
+    return []
+
+
+def _fluid(scene: Scene) -> list[Finding]:
+    from .gas.mesh import block_mesh
+
+    found = []
+    gas = scene.gas
+    mesh = block_mesh(scene)
+    d = scene.particles.diameter_m
+    dx_min = float(min(mesh.x_edges[1] - mesh.x_edges[0], (mesh.y_edges[1:] - mesh.y_edges[:-1]).min()))
+    if scene.coupling is not None:
+        dt_f = scene.coupling.fluid_dt_s
+        u_max = LOG_LAW_SPEED_FACTOR * gas.u_star_m_s
+        cfl = u_max * dt_f / float(mesh.x_edges[1] - mesh.x_edges[0])
+        msg = (
+            f"fluid CFL ~ {cfl:.2f} (U ~ {u_max:.3g} m/s, dt_f = {dt_f:.3g} s, dx = {mesh.x_edges[1]:.3g} m);"
+            f" suggested fluid_dt_s <= {CFL_WARN * mesh.x_edges[1] / u_max:.3g} s"
+        )
+        if cfl > CFL_ERROR:
+            found.append(Finding("error", "cfl", msg))
+        elif cfl > CFL_WARN:
+            found.append(Finding("warning", "cfl", msg))
+        tau_p = scene.particles.density_kg_m3 * d * d / (18.0 * gas.viscosity_pa_s)
+        if scene.time.dem_dt_s > tau_p:
+            found.append(Finding(
+                "error", "drag-response",
+                f"particle response time {tau_p:.3g} s is below the DEM step {scene.time.dem_dt_s:.3g} s:"
+                f" explicit drag on the particles is unstable; suggested dem_dt_s <= {0.5 * tau_p:.3g} s",
+            ))
+        elif dt_f > tau_p:
+            found.append(Finding(
+                "warning", "drag-response",
+                f"particle response time {tau_p:.3g} s is below the fluid step {dt_f:.3g} s:"
+                " the drag is held fixed over a step longer than the particle relaxes",
+            ))
+    msg = f"smallest fluid cell {dx_min:.3g} m against particle diameter {d:.3g} m"
+    if dx_min < d:
+        found.append(Finding("error", "cell-size", msg + f": void fraction undefined; suggested cells >= {3 * d:.3g} m"))
+    elif dx_min < 3 * d:
+        found.append(Finding("warning", "cell-size", msg + f": void fraction noisy; suggested cells >= {3 * d:.3g} m"))
+    return found
