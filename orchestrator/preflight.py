@@ -53,6 +53,14 @@ def _time_step(scene: Scene) -> list[Finding]:
     dt = scene.time.dem_dt_s
     tc = min(nums["contact_time_pair_s"], nums["contact_time_wall_s"])
     found = []
+    if not math.isfinite(tc):
+        c = scene.contact
+        limit = 2.0 * math.sqrt(scene.particles.mass_kg / 2.0 * c.kn_n_m)
+        return [Finding(
+            "error", "overdamped",
+            f"contact.gamman_kg_s = {c.gamman_kg_s:.3g} N s/m overdamps contacts with kn_n_m = {c.kn_n_m:.3g} N/m"
+            f" (no rebound, no contact time); suggested gamman_kg_s < {limit:.3g} N s/m",
+        )]
     ratio = dt / tc
     msg = (
         f"time.dem_dt_s = {dt:.3g} s is t_c/{1 / ratio:.1f} of the contact time t_c = {tc:.3g} s"

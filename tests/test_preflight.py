@@ -40,10 +40,18 @@ def test_stiff_quartz_with_seed_step_is_refused():
 def test_too_soft_particles_overlap_error():
     data = case_dict("settling")
     data["contact"]["kn_n_m"] = 1e-3
+    data["contact"]["gamman_kg_s"] = 0.0
     data["time"]["dem_dt_s"] = 1e-4
     data["time"]["duration_s"] = 0.25
     f = [x for x in preflight(scene_from_dict(data)) if x.code == "overlap"]
     assert f and f[0].level == "error" and "suggested kn_n_m >=" in f[0].message
+
+
+def test_overdamped_contact_is_refused():
+    data = case_dict("settling")
+    data["contact"]["gamman_kg_s"] = 1.0
+    f = [x for x in preflight(scene_from_dict(data)) if x.level == "error"]
+    assert [x.code for x in f] == ["overdamped"] and "suggested gamman_kg_s <" in f[0].message
 
 
 def test_frozen_layer_thicker_than_bed_is_refused():
