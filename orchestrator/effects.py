@@ -46,18 +46,20 @@ EFFECTS: tuple[Effect, ...] = (
            lambda s: s.domain.dimension == "3d" and s.domain.z_boundary == "walls", "walls_z.j2"),
     Effect("gravity", "gravity along -y", lambda s: s.gravity is not None, "gravity.j2"),
     Effect("frozen-bed", "particles below a height never move", lambda s: s.bed is not None, "frozen_bed.j2"),
+    Effect("drag", "fluid drag on particles", lambda s: s.coupling is not None, "drag.j2"),
     Effect("rotation", "angular velocity integrated (I = m d^2/10)", lambda s: s.particles.rotation),
     Effect("integration", "velocity-Verlet time integration", lambda s: True, "integrate.j2"),
     Effect("gas", "volume-averaged gas phase (OpenFOAM)", lambda s: s.gas is not None),
     Effect("k-epsilon", "standard k-epsilon turbulence",
            lambda s: s.gas is not None and s.gas.turbulence == "k-epsilon"),
     Effect("laminar", "laminar gas", lambda s: s.gas is not None and s.gas.turbulence == "laminar"),
-    Effect("drag", "fluid drag on particles", lambda s: s.coupling is not None),
     Effect("two-way-coupling", "particle reaction force and void fraction fed back to the gas",
            lambda s: s.coupling is not None and s.coupling.two_way),
     Effect("particle-output", "particle VTK series and thermo log", lambda s: True, "output.j2"),
-    Effect("contact-output", "per-contact force VTK series", lambda s: s.output.contacts, "output_contacts.j2"),
-    Effect("run", "the time loop", lambda s: True, "run.j2"),
+    Effect("contact-output", "per-contact force snapshots", lambda s: s.output.contacts, "output_contacts.j2"),
+    Effect("run", "the time loop", lambda s: s.coupling is None, "run.j2"),
+    Effect("coupled-run", "the coupler drives the time loop, one fluid step at a time",
+           lambda s: s.coupling is not None, "coupled_run.j2"),
 )
 
 EFFECT_NAMES = tuple(e.name for e in EFFECTS)

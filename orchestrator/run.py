@@ -31,10 +31,10 @@ def run_scene(
     """Run a dry (gas-free) scene with the chosen DEM solver; returns the summary."""
     path = resolve_scene_path(scene_path)
     scene = load_scene(path)
-    if scene.gas is not None:
+    if scene.gas is not None and scene.coupling is None:
         raise SandstormError(
-            f"{path}: scene has a [gas] section; coupled gas runs are not available in this version"
-            " of `sandstorm run` (remove [gas] and [coupling] for a dry DEM run)"
+            f"{path}: scene has [gas] but no [coupling]: add [coupling] (fluid_dt_s, drag_law ...)"
+            " to run particles in the gas, or remove [gas] for a dry DEM run"
         )
     findings = preflight(scene)
     errors = [f for f in findings if f.level == "error"]
@@ -52,8 +52,18 @@ def run_scene(
     solver = make_solver(dem, scene)
     write_files(render_run_files(scene, str(path), dem), run_dir)
     (run_dir / "post").mkdir(exist_ok=True)
-    with RunProgress(f"{scene.name} ({dem})", scene.time.dem_dt_s, enabled=show_progress) as progress:
-        wall = solver.execute(run_dir, progress=progress)
+    coupled = None
+    if scene.coupling is not None:
+        from .coupling.coupler import q_label, run_coupled
+
+        live: dict = {}
+        with RunProgress(f"{scene.name} ({dem} + sandFoam)", scene.time.dem_dt_s, enabled=show_progress,
+                         extra=q_label(live)) as progress:
+            coupled = run_coupled(scene, run_dir, dem, progress=progress, live=live)
+        wall = coupled.wall_time_s
+    else:
+        with RunProgress(f"{scene.name} ({dem})", scene.time.dem_dt_s, enabled=show_progress) as progress:
+            wall = solver.execute(run_dir, progress=progress)
     result = solver.read_results(run_dir)
     if result.particle_count_end != result.particle_count_start:
         raise SandstormError(
@@ -61,6 +71,10 @@ def run_scene(
             f" ({result.particle_count_start} at start, {result.particle_count_end} at end)"
         )
     summary = summarise(scene, result, wall)
+    if coupled is not None:
+        from .coupling.summary import coupled_summary
+
+        summary.update(coupled_summary(scene, coupled))
     summary["run_dir"] = str(run_dir)
     write_summary(run_dir, summary)
     return summary

@@ -68,6 +68,12 @@ def summary_lines(summary: dict) -> list[str]:
         lines.append(
             f"bed: surface at {summary['bed_surface_height_m'] * 1e3:.2f} mm, packing fraction {pf:.3f}{extra}"
         )
+    if "fluid_steps" in summary:
+        lines.append(
+            f"gas: {summary['fluid_steps']} fluid steps; transport rate Q = {summary['transport_rate_final_kg_m_s']:.4g}"
+            f" kg/m/s at the end, {summary['transport_rate_mean_second_half_kg_m_s']:.4g} on average over the"
+            f" second half (transport.csv); momentum exchange balanced to {summary['max_momentum_imbalance']:.1e}"
+        )
     if "final_contacts" in summary:
         lines.append(
             f"contacts: {summary['final_contacts']} (coordination number {summary['final_coordination_number']:.2f})"

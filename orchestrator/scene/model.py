@@ -183,7 +183,7 @@ class Gas(_Frozen):
     density_kg_m3: Positive = 1.2
     viscosity_pa_s: Positive = 1.785e-5
     turbulence: Literal["k-epsilon", "laminar"] = "k-epsilon"
-    top_shear_stress_pa: Optional[Positive] = None
+    top_shear_stress_pa: Optional[NonNegative] = Field(None, description="0 for still air")
     friction_velocity_m_s: Optional[Positive] = None
     mesh: GasMesh
 
@@ -211,6 +211,9 @@ class Gas(_Frozen):
 class Coupling(_Frozen):
     drag_law: Literal["di-felice", "schiller-naumann", "gidaspow"] = "di-felice"
     void_fraction: Literal["centre", "smoothed"] = "centre"
+    velocity_interpolation: Literal["cell", "linear"] = Field(
+        "cell", description="gas velocity at a particle: its cell's value or linear between cell centres"
+    )
     fluid_dt_s: Positive
     dem_steps_per_fluid_step: Annotated[int, Field(ge=1, le=100_000)] = 10
     two_way: bool = True

@@ -82,6 +82,7 @@ def deck_context(scene: Scene) -> dict:
         "thermo_every": steps_every(thermo_s, dt),
         "steps": scene.time.steps,
         "duration_s": scene.time.duration_s,
+        "dem_steps_per_fluid_step": scene.coupling.dem_steps_per_fluid_step if scene.coupling else 0,
     }
 
 

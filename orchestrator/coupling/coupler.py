@@ -1,0 +1,163 @@
+"""The coupler: owns time, and every fluid step exchanges drag and void fraction.
+
+Per fluid step n (dt_f = dem_steps_per_fluid_step x dt_DEM):
+
+1. from the particle state after step n-1: void fraction per cell, gas velocity at the
+   particles (U of step n-1), drag coefficients, the gas's implicit sink and source;
+2. the gas solver advances one step with them (sandFoam through its exchange files);
+3. the particle drag force from the new gas velocity (equal and opposite to what the
+   gas received, checked every step) goes to the DEM, which advances its DEM steps.
+
+Both codes therefore see the same exchange whichever DEM is used. The live sand
+transport rate Q(t) = sum m_p u_p,x / (L_x depth) is shown in the progress line and
+written to ``transport.csv``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Optional
+
+import numpy as np
+
+from ..errors import SolverFailed
+from ..rundir import write_atomic
+from ..scene import Scene
+from .exchange_step import momentum_imbalance, particle_force, prepare_exchange
+from .peers import make_peer
+
+TRANSPORT_FILE = "transport.csv"
+MOMENTUM_TOLERANCE = 1e-9
+"""Largest allowed |sum F_p + gas momentum gain| / sum |F_p| in a step (round-off is ~1e-15)."""
+
+
+@dataclass
+class CouplingTiming:
+    fluid_steps: int = 0
+    prepare_s: float = 0.0
+    gas_s: float = 0.0
+    dem_s: float = 0.0
+    startup_s: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass
+class CoupledResult:
+    run_dir: Path
+    dem: str
+    fluid_steps: int
+    wall_time_s: float
+    timing: CouplingTiming
+    transport: np.ndarray  # (rows, 2) t, Q
+    max_momentum_imbalance: float
+    bounded_cells_max: int
+
+
+def transport_rate(scene: Scene, v: np.ndarray) -> float:
+    """Q = sum m u_x / (L_x depth), kg m^-1 s^-1 (the integral of q(y) over the height)."""
+    return float(scene.particles.mass_kg * v[:, 0].sum() / (scene.domain.length_x_m * scene.depth_m))
+
+
+def run_coupled(
+    scene: Scene,
+    run_dir: Path,
+    dem: str = "liggghts",
+    progress: Optional[Callable[[int, int], None]] = None,
+    live: Optional[dict] = None,
+    max_fluid_steps: Optional[int] = None,
+) -> CoupledResult:
+    from ..gas.mesh import block_mesh
+    from ..gas.solver import GasSolver
+
+    c = scene.coupling
+    gas_cfg = scene.gas
+    mesh = block_mesh(scene)
+    volumes = mesh.volumes()
+    n_fluid = int(round(scene.time.duration_s / c.fluid_dt_s))
+    if max_fluid_steps is not None:
+        n_fluid = min(n_fluid, max_fluid_steps)
+    k = c.dem_steps_per_fluid_step
+    thermo_s = scene.output.thermo_interval_s or scene.output.particles_interval_s / 10.0
+    q_every = max(1, int(round(thermo_s / c.fluid_dt_s)))
+    timing = CouplingTiming()
+    t_start = time.perf_counter()
+    gas = GasSolver(scene)
+    gas.write_input(run_dir)
+    peer = make_peer(dem, scene, run_dir)
+    peer.write_input()
+    rows: list[tuple[float, float]] = []
+    worst = 0.0
+    bounded_max = 0
+    try:
+        state = gas.execute(run_dir, coupler_pid=os.getpid())
+        ids, x, v = peer.start()
+        timing.startup_s = time.perf_counter() - t_start
+        u = state.U
+        rows.append((0.0, transport_rate(scene, v)))
+        for n in range(1, n_fluid + 1):
+            t0 = time.perf_counter()
+            feed = prepare_exchange(scene, mesh, volumes, x, v, u)
+            bounded_max = max(bounded_max, feed.voids.bounded_cells)
+            t1 = time.perf_counter()
+            state = gas.step(feed.alpha, feed.ksl, feed.source)
+            u = state.U
+            t2 = time.perf_counter()
+            force = particle_force(feed, u, v)
+            if c.two_way:
+                imbalance = momentum_imbalance(feed, force, u, gas_cfg.density_kg_m3, volumes)
+                worst = max(worst, imbalance)
+                if imbalance > MOMENTUM_TOLERANCE:
+                    raise SolverFailed("coupler", f"momentum exchange unbalanced by {imbalance:.3g} at fluid step {n}",
+                                       run_dir=run_dir)
+            t3 = time.perf_counter()
+            x, v = peer.advance(n, force)
+            t4 = time.perf_counter()
+            timing.prepare_s += (t1 - t0) + (t3 - t2)
+            timing.gas_s += t2 - t1
+            timing.dem_s += t4 - t3
+            timing.fluid_steps = n
+            if n % q_every == 0 or n == n_fluid:
+                q = transport_rate(scene, v)
+                rows.append((n * c.fluid_dt_s, q))
+                if live is not None:
+                    live["Q"] = q
+            if progress is not None:
+                progress(n * k, n_fluid * k)
+        peer.stop()
+        gas.stop()
+    finally:
+        peer.close()
+        gas.kill()
+    transport = np.array(rows)
+    _write_transport(run_dir, transport)
+    timing.extra = {"gas_exchange": _gas_timing(gas), "dem_exchange": dict(peer.timing)}
+    return CoupledResult(
+        run_dir=run_dir,
+        dem=dem,
+        fluid_steps=timing.fluid_steps,
+        wall_time_s=time.perf_counter() - t_start,
+        timing=timing,
+        transport=transport,
+        max_momentum_imbalance=worst,
+        bounded_cells_max=bounded_max,
+    )
+
+
+def _gas_timing(gas) -> dict:
+    t = gas.timing
+    return {"steps": t.steps, "write_s": t.write_s, "wait_s": t.wait_s, "read_s": t.read_s}
+
+
+def _write_transport(run_dir: Path, rows: np.ndarray) -> None:
+    lines = ["time_s,transport_rate_kg_m_s"]
+    lines += [f"{t:.9g},{q:.9g}" for t, q in rows]
+    write_atomic(Path(run_dir) / TRANSPORT_FILE, "\n".join(lines) + "\n")
+
+
+def q_label(live: dict) -> Callable[[], str]:
+    """Progress-line text with the live transport rate."""
+    return lambda: f"Q = {live['Q']:.4g} kg/m/s" if "Q" in live and math.isfinite(live["Q"]) else ""

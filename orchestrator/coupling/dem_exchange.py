@@ -1,0 +1,77 @@
+"""The file exchange between the coupler and a DEM process, each fluid step.
+
+Same record format as the gas exchange (``orchestrator.gas.exchange``: 64-byte header
+with magic, version, kind, step, shape; little-endian float64; written under a temporary
+name and renamed). Per fluid step n:
+
+- the DEM writes ``from_dem.<n>.bin``: (N, 7) rows id, x, y, z, vx, vy, vz, sorted by id
+  (n = 0 is the initial state, written once the deck is set up);
+- the coupler writes ``to_dem.<n>.bin``: (N, 3) force on each particle (same id order),
+  held for the fluid step's DEM steps; the DEM then writes ``from_dem.<n>.bin``.
+
+Each side waits for the other's file with a bounded wait that also watches the peer's
+process; a ``stop`` file ends the DEM cleanly. Consumed files are deleted by the reader.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable, Optional
+
+import numpy as np
+
+from ..errors import ResultReadError
+from ..gas.exchange import STOP_FILE, read_record, step_file, wait_for_file, write_record
+
+KIND_TO_DEM = 4
+KIND_FROM_DEM = 5
+FROM_DEM_COLUMNS = ("id", "x", "y", "z", "vx", "vy", "vz")
+
+
+class DemExchange:
+    """The exchange directory between the coupler and one DEM process."""
+
+    def __init__(self, directory: Path):
+        self.dir = Path(directory)
+
+    def prepare(self) -> None:
+        self.dir.mkdir(parents=True, exist_ok=True)
+        for f in self.dir.iterdir():
+            if f.is_file():
+                f.unlink()
+
+    def to_dem(self, step: int) -> Path:
+        return self.dir / step_file("to_dem", step)
+
+    def from_dem(self, step: int) -> Path:
+        return self.dir / step_file("from_dem", step)
+
+    @property
+    def stop_file(self) -> Path:
+        return self.dir / STOP_FILE
+
+    def write_state(self, step: int, ids: np.ndarray, x: np.ndarray, v: np.ndarray, time: float) -> None:
+        data = np.empty((ids.shape[0], len(FROM_DEM_COLUMNS)))
+        data[:, 0] = ids
+        data[:, 1:4] = x
+        data[:, 4:7] = v
+        write_record(self.from_dem(step), KIND_FROM_DEM, step, data, time=time)
+
+    def read_state(self, step: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        rec = read_record(self.from_dem(step), kind=KIND_FROM_DEM, step=step, nrows=n, ncols=len(FROM_DEM_COLUMNS))
+        self.from_dem(step).unlink()
+        ids = rec.data[:, 0].astype(np.int64)
+        if np.any(np.diff(ids) <= 0):
+            raise ResultReadError(f"{rec.path}: particle ids are not sorted and unique")
+        return ids, rec.data[:, 1:4], rec.data[:, 4:7], rec.time
+
+    def write_forces(self, step: int, force: np.ndarray, time: float) -> None:
+        write_record(self.to_dem(step), KIND_TO_DEM, step, np.asarray(force, float), time=time)
+
+    def read_forces(self, step: int, n: int) -> np.ndarray:
+        rec = read_record(self.to_dem(step), kind=KIND_TO_DEM, step=step, nrows=n, ncols=3)
+        self.to_dem(step).unlink()
+        return rec.data
+
+    def wait(self, path: Path, timeout_s: float, alive: Optional[Callable[[], bool]] = None) -> str:
+        return wait_for_file(path, timeout_s, alive)

@@ -1,0 +1,83 @@
+"""The momentum exchange of one fluid step, computed by the coupler.
+
+Per particle p in cell c, with K_p the drag law's coefficient (F = K (u_f - u_p)):
+
+    K'_p = K_p / (1 + K_p dt_f / m_p)
+
+is the drag coefficient of one implicit-Euler step of the drag relaxation, so the
+particle's slip can never overshoot however short its response time is against dt_f.
+The gas solves its momentum with the implicit sink Ksl_c U_c and the explicit source S_c:
+
+    Ksl_c = sum_p K'_p / (rho_f V_c),   S_c = sum_p K'_p (u_p - c_p) / (rho_f V_c)
+
+where c_p = u_f(x_p) - U_c is the interpolation correction (zero for cell values, lagged
+one step for linear interpolation). After the gas step the particle force is
+
+    F_p = K'_p (U_c^{new} + c_p - u_p),
+
+so sum_p F_p = rho_f sum_c V_c (Ksl_c U_c^{new} - S_c): particles and gas exchange equal
+and opposite momentum every step, to round-off (:func:`momentum_imbalance` checks it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .drag import drag_coefficient
+from .interpolation import interpolate
+from .voidfraction import VoidFraction, void_fraction
+
+
+@dataclass(frozen=True)
+class GasFeed:
+    """What the gas receives for one fluid step, and what the particles' force needs back."""
+
+    alpha: np.ndarray  # (cells,)
+    ksl: np.ndarray  # (cells,) 1/s
+    source: np.ndarray  # (cells, 3) m/s2
+    k_eff: np.ndarray  # (N,) kg/s
+    cells: np.ndarray  # (N,)
+    correction: np.ndarray  # (N, 3) m/s
+    voids: VoidFraction
+
+
+def prepare_exchange(scene, mesh, volumes, x, v, u_cells) -> GasFeed:
+    """Void fraction, drag coefficients and the gas's implicit/explicit drag terms."""
+    c = scene.coupling
+    gas = scene.gas
+    p = scene.particles
+    vf = void_fraction(mesh, x, p.radius_m, model=c.void_fraction, alpha_min=c.alpha_min)
+    cells = vf.cell_of_particle
+    u_at = interpolate(mesh, u_cells, x, c.velocity_interpolation, cells)
+    corr = u_at - u_cells[cells]
+    k = drag_coefficient(c.drag_law, u_at, v, vf.alpha[cells], p.diameter_m, gas.density_kg_m3, gas.viscosity_pa_s)
+    k_eff = k / (1.0 + k * c.fluid_dt_s / p.mass_kg)
+    n_cells = mesh.n_cells
+    if c.two_way:
+        scale = 1.0 / (gas.density_kg_m3 * volumes)
+        ksl = np.bincount(cells, weights=k_eff, minlength=n_cells) * scale
+        rel = v - corr
+        source = np.column_stack(
+            [np.bincount(cells, weights=k_eff * rel[:, i], minlength=n_cells) * scale for i in range(3)]
+        )
+        alpha = vf.alpha
+    else:
+        ksl = np.zeros(n_cells)
+        source = np.zeros((n_cells, 3))
+        alpha = np.ones(n_cells)
+    return GasFeed(alpha, ksl, source, k_eff, cells, corr, vf)
+
+
+def particle_force(feed: GasFeed, u_cells_new: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """F_p = K'_p (U_c^new + c_p - u_p), (N, 3) in N."""
+    return feed.k_eff[:, None] * (u_cells_new[feed.cells] + feed.correction - v)
+
+
+def momentum_imbalance(feed: GasFeed, force: np.ndarray, u_cells_new: np.ndarray, rho_f: float, volumes) -> float:
+    """|sum F_p + (momentum the gas received)| / sum |F_p|: zero to round-off in two-way coupling."""
+    gas_gain = rho_f * np.sum(volumes[:, None] * (feed.source - feed.ksl[:, None] * u_cells_new), axis=0)
+    total = force.sum(axis=0) + gas_gain
+    scale = np.abs(force).sum() + 1e-300
+    return float(np.abs(total).max() / scale)

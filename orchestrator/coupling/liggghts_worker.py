@@ -1,0 +1,117 @@
+"""The LIGGGHTS side of a coupled run: one process that owns a LIGGGHTS instance.
+
+    python -m orchestrator.coupling.liggghts_worker RUN_DIR --exchange DIR --steps-per-exchange K
+        --exchanges N --coupler-pid PID [--timeout S]
+
+It reads the run's deck (which has no run command), writes the initial state, then for
+each fluid step waits for the coupler's forces, sets them, advances K DEM steps and writes
+the new state. It stops cleanly on the coupler's stop file, and exits with a message in
+log.liggghts when the coupler is gone, a particle is lost or a value is not finite.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..dem.liggghts.deck import DECK_FILE
+from ..dem.liggghts.library import LiggghtsLibrary
+from ..gas.exchange import wait_for_file
+from .dem_exchange import DemExchange
+
+EXIT_PEER_GONE = 3
+EXIT_INVARIANT = 4
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="liggghts_worker")
+    ap.add_argument("run_dir", type=Path)
+    ap.add_argument("--exchange", type=Path, required=True)
+    ap.add_argument("--steps-per-exchange", type=int, required=True)
+    ap.add_argument("--exchanges", type=int, required=True)
+    ap.add_argument("--coupler-pid", type=int, required=True)
+    ap.add_argument("--timeout", type=float, default=120.0)
+    ap.add_argument("--thermo-every", type=int, default=0, help="DEM steps between log lines (0: every exchange)")
+    args = ap.parse_args(argv)
+
+    os.chdir(args.run_dir)
+    ex = DemExchange(args.exchange)
+    lmp = LiggghtsLibrary(log_file=Path("log.liggghts"))
+
+    def fail(code: int, message: str) -> int:
+        lmp.set_logging(True)
+        lmp.command(f'print "sandstorm coupled worker: {message}"')
+        print(f"LIGGGHTS worker: {message}", file=sys.stderr, flush=True)
+        lmp.close()
+        return code
+
+    lmp.file(Path(DECK_FILE))
+    lmp.command("run 0 post no")
+    n0 = lmp.natoms
+    dt = lmp.dt_s
+    k = args.steps_per_exchange
+
+    def state(step: int) -> None:
+        ids = lmp.ids()
+        order = np.argsort(ids)
+        x = lmp.per_atom("x")[order]
+        v = lmp.per_atom("v")[order]
+        if not (np.isfinite(x).all() and np.isfinite(v).all()):
+            bad = int(ids[order][np.nonzero(~(np.isfinite(x).all(1) & np.isfinite(v).all(1)))[0][0]])
+            raise FloatingPointError(f"particle {bad} has a non-finite position or velocity at DEM step {lmp.timestep}")
+        ex.write_state(step, ids[order], x, v, time=lmp.timestep * dt)
+
+    ids = lmp.ids()
+    if ids.size != n0 or ids.min() != 1 or ids.max() != n0:
+        return fail(EXIT_INVARIANT, f"particle ids must be 1..{n0} (the deck's data file numbers them so)")
+    try:
+        state(0)
+    except FloatingPointError as exc:
+        return fail(EXIT_INVARIANT, str(exc))
+    every = args.thermo_every or k
+    for n in range(1, args.exchanges + 1):
+        path = ex.to_dem(n)
+        outcome = wait_for_file(path, args.timeout, lambda: _alive(args.coupler_pid) and not ex.stop_file.exists())
+        if ex.stop_file.exists() and not path.exists():
+            lmp.set_logging(True)
+            lmp.command(f'print "sandstorm coupled worker: stop requested after fluid step {n - 1}"')
+            lmp.close()
+            return 0
+        if outcome != "ready":
+            reason = "the coupler process is gone" if outcome == "dead" else f"no forces within {args.timeout:g} s"
+            return fail(EXIT_PEER_GONE, f"{reason} (waiting for {path.name})")
+        force = ex.read_forces(n, n0)
+        ids = lmp.ids()
+        ext = lmp.external_force()
+        ext[:, :] = force[ids - 1]
+        start = lmp.timestep
+        lmp.set_logging((start + k) // every != start // every)
+        lmp.command(f"run {k} pre no post no")
+        if lmp.natoms != n0:
+            return fail(EXIT_INVARIANT, f"particles lost: {n0} at start, {lmp.natoms} after DEM step {lmp.timestep}")
+        try:
+            state(n)
+        except FloatingPointError as exc:
+            return fail(EXIT_INVARIANT, str(exc))
+    lmp.set_logging(True)
+    lmp.command(f'print "sandstorm coupled worker: finished {args.exchanges} fluid steps"')
+    lmp.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

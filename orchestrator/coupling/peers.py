@@ -1,0 +1,194 @@
+"""The DEM side of the coupler: the same three calls for LIGGGHTS and the reference DEM.
+
+``start()`` returns the initial (ids, x, v); ``advance(n, force)`` holds ``force`` for one
+fluid step's DEM steps and returns the new (x, v); ``stop()`` ends cleanly. LIGGGHTS runs
+in its own process (``liggghts_worker``) behind file exchange; the reference DEM runs in
+this process and writes the same snapshots.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..dem.liggghts.deck import steps_every
+from ..errors import SolverFailed
+from ..output.contacts import write_contacts
+from ..output.particles import POST_DIR, write_particles
+from ..process import ManagedProcess
+from ..scene import Scene
+from .dem_exchange import DemExchange
+
+DEM_EXCHANGE_DIR = "exchange-dem"
+WORKER_LOG = "log.liggghts-worker"
+
+
+class LiggghtsPeer:
+    name = "liggghts"
+
+    def __init__(self, scene: Scene, run_dir: Path, timeout_s: float = 120.0):
+        self.scene = scene
+        self.run_dir = Path(run_dir)
+        self.timeout_s = timeout_s
+        self.exchange = DemExchange(self.run_dir / DEM_EXCHANGE_DIR)
+        self.proc: ManagedProcess | None = None
+        self.n = scene.particles.count
+        self.timing = {"write_s": 0.0, "wait_s": 0.0, "read_s": 0.0}
+
+    def write_input(self) -> None:
+        from ..dem.liggghts.runner import LiggghtsSolver
+
+        LiggghtsSolver(self.scene).write_input(self.run_dir)
+
+    def start(self):
+        self.exchange.prepare()
+        c = self.scene.coupling
+        fluid_steps = int(round(self.scene.time.duration_s / c.fluid_dt_s))
+        thermo_s = self.scene.output.thermo_interval_s or self.scene.output.particles_interval_s / 10.0
+        argv = [
+            sys.executable, "-m", "orchestrator.coupling.liggghts_worker", str(self.run_dir.resolve()),
+            "--exchange", str(self.exchange.dir.resolve()),
+            "--steps-per-exchange", str(c.dem_steps_per_fluid_step),
+            "--exchanges", str(fluid_steps),
+            "--coupler-pid", str(os.getpid()),
+            "--timeout", f"{self.timeout_s:g}",
+            "--thermo-every", str(steps_every(thermo_s, self.scene.time.dem_dt_s)),
+        ]
+        self._log = open(self.run_dir / WORKER_LOG, "wb")
+        env = dict(os.environ)
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(Path(__file__).resolve().parents[2]),
+                                                          env.get("PYTHONPATH")]))
+        self.proc = ManagedProcess(argv, cwd=self.run_dir, stdout=self._log, env=env, name="LIGGGHTS worker")
+        self.command = argv
+        ids, x, v, _ = self._receive(0)
+        self.ids = ids
+        return ids, x, v
+
+    def _alive(self) -> bool:
+        return self.proc is not None and self.proc.poll() is None
+
+    def _receive(self, step: int):
+        path = self.exchange.from_dem(step)
+        t0 = time.perf_counter()
+        outcome = self.exchange.wait(path, self.timeout_s, self._alive)
+        t1 = time.perf_counter()
+        if outcome != "ready":
+            rc = self.proc.poll() if self.proc else None
+            reason = (f"the LIGGGHTS worker exited (code {rc}) during fluid step {step}" if outcome == "dead"
+                      else f"no state for fluid step {step} within {self.timeout_s:g} s")
+            raise SolverFailed("LIGGGHTS", reason, command=self.command, run_dir=self.run_dir,
+                               log_file=self.run_dir / "log.liggghts")
+        out = self.exchange.read_state(step, self.n)
+        self.timing["wait_s"] += t1 - t0
+        self.timing["read_s"] += time.perf_counter() - t1
+        return out
+
+    def advance(self, step: int, force: np.ndarray):
+        t0 = time.perf_counter()
+        self.exchange.write_forces(step, force, time=step * self.scene.coupling.fluid_dt_s)
+        self.timing["write_s"] += time.perf_counter() - t0
+        _, x, v, _ = self._receive(step)
+        return x, v
+
+    def stop(self) -> None:
+        if self.proc is None:
+            return
+        if self.proc.poll() is None:
+            (self.exchange.dir / ".stop.tmp").write_text("stop\n")
+            os.replace(self.exchange.dir / ".stop.tmp", self.exchange.stop_file)
+            try:
+                self.proc.wait(30)
+            except Exception:
+                pass
+        self.close()
+
+    def close(self) -> None:
+        if self.proc is not None:
+            self.proc.stop()
+            self.proc = None
+        if getattr(self, "_log", None) is not None:
+            self._log.close()
+            self._log = None
+
+
+class ReferencePeer:
+    """The in-house DEM in this process, writing the same outputs as the LIGGGHTS deck."""
+
+    name = "reference"
+
+    def __init__(self, scene: Scene, run_dir: Path):
+        from ..dem.reference.solver import ReferenceDem
+
+        self.scene = scene
+        self.run_dir = Path(run_dir)
+        self.solver = ReferenceDem(scene)
+        self.engine = None
+        dt = scene.time.dem_dt_s
+        self.dump_every = steps_every(scene.output.particles_interval_s, dt)
+        thermo_s = scene.output.thermo_interval_s or scene.output.particles_interval_s / 10.0
+        self.thermo_every = steps_every(thermo_s, dt)
+        self.k = scene.coupling.dem_steps_per_fluid_step
+        self.timing = {"write_s": 0.0, "wait_s": 0.0, "read_s": 0.0}
+
+    def write_input(self) -> None:
+        self.solver.write_input(self.run_dir)
+
+    def start(self):
+        self.engine = self.solver.create_engine()
+        self._log = open(self.run_dir / "log.reference", "w")
+        self._log.write("step atoms ke rke\n")
+        self.ids = np.arange(1, self.engine.n + 1)
+        self._outputs(0)
+        return self.ids, self.engine.positions, self.engine.velocities
+
+    def _outputs(self, step: int) -> None:
+        e = self.engine
+        if step % self.thermo_every == 0:
+            ke, rke = e.kinetic_energy
+            self._log.write(f"{step} {e.n} {ke:.8e} {rke:.8e}\n")
+            self._log.flush()
+        if step % self.dump_every == 0:
+            post = self.run_dir / POST_DIR
+            write_particles(post / f"particles_{step}.vtp", e.particle_frame())
+            if self.scene.output.contacts:
+                write_contacts(post / f"contacts_{step}.txt", e.contact_frame(), self.solver._box())
+
+    def advance(self, step: int, force: np.ndarray):
+        e = self.engine
+        e.external_force = force
+        start = e.step_count
+        for boundary in _output_boundaries(start, start + self.k, self.dump_every, self.thermo_every):
+            e.step(boundary - e.step_count)
+            self._outputs(e.step_count)
+        if e.step_count < start + self.k:
+            e.step(start + self.k - e.step_count)
+        return e.positions, e.velocities
+
+    def stop(self) -> None:
+        self.close()
+
+    def close(self) -> None:
+        if getattr(self, "_log", None) is not None:
+            self._log.close()
+            self._log = None
+
+
+def _output_boundaries(start: int, end: int, *everies: int) -> list[int]:
+    """Steps in (start, end] where some output falls, ascending."""
+    out = set()
+    for every in everies:
+        first = (start // every + 1) * every
+        out.update(range(first, end + 1, every))
+    return sorted(out)
+
+
+def make_peer(dem: str, scene: Scene, run_dir: Path):
+    if dem == "liggghts":
+        return LiggghtsPeer(scene, run_dir)
+    if dem == "reference":
+        return ReferencePeer(scene, run_dir)
+    raise ValueError(f"--dem {dem!r} unknown; allowed: liggghts, reference")
