@@ -93,6 +93,57 @@ def check(scene: Path = typer.Argument(..., help="scene file or case directory")
     raise typer.Exit(2 if n_err else 0)
 
 
+@app.command()
+def compare(
+    scene: Path = typer.Argument(..., help="scene file or case directory"),
+    out: Optional[Path] = typer.Option(None, "--out", help="directory for both runs (default runs/compare-<name>)"),
+) -> None:
+    """Run LIGGGHTS and the reference DEM on a scene and tabulate their differences."""
+    from .compare import main as compare_main
+
+    try:
+        code = compare_main(scene, out)
+    except SandstormError as exc:
+        _fail(exc)
+    raise typer.Exit(code)
+
+
+@app.command()
+def report(
+    run_dir: Path = typer.Argument(..., help="a finished run directory"),
+    window: Optional[tuple[float, float]] = typer.Option(None, "--window", help="statistics window T0 T1 in s"),
+    bins: int = typer.Option(100, "--bins", help="equal height bins of the fine profiles"),
+    out: Optional[Path] = typer.Option(None, "--out", help="report directory (default RUN_DIR/report)"),
+) -> None:
+    """The seed paper's Eulerian statistics of a run: figures 3-12, CSV, HDF5 and report.html."""
+    from .report.cli import main as report_main
+
+    raise typer.Exit(report_main(run_dir, window=window, bins=bins, out=out))
+
+
+@app.command()
+def bench(
+    what: str = typer.Argument("dem", help="dem: reference vs LIGGGHTS per particle-step;"
+                               " coupling: coupled run vs DEM alone and gas alone"),
+    seed_size: bool = typer.Option(False, "--seed-size", help="coupling: also an 11,000-particle seed bed"),
+) -> None:
+    """Benchmarks that print ratios measured in one run."""
+    try:
+        if what == "dem":
+            from .bench_dem import main as bench_main
+
+            bench_main([])
+        elif what == "coupling":
+            from .bench_coupling import main as bench_main
+
+            bench_main(["--seed-size"] if seed_size else [])
+        else:
+            typer.echo(f"error: bench {what!r} unknown; allowed: dem, coupling", err=True)
+            raise typer.Exit(2)
+    except SandstormError as exc:
+        _fail(exc)
+
+
 def main() -> None:
     try:
         app()

@@ -4,8 +4,8 @@ Used for the derived numbers of a run (``run.json``), for the pre-flight checks 
 as the reference the collision tests compare both DEM solvers against.
 
 Conventions follow LIGGGHTS: for two equal spheres m_eff = m/2, R_eff = R/2,
-Y_eff = E / (2 (1 - nu^2)); for a sphere on a wall m_eff = m, R_eff = R,
-Y_eff = E / (1 - nu^2) (the wall has the particle's material).
+Y_eff = E / (2 (1 - nu^2)); for a sphere on a wall m_eff = m, R_eff = R and, the wall
+being of the particles' material (``primitive type 1``), the same Y_eff.
 """
 
 from __future__ import annotations
@@ -39,9 +39,9 @@ def linear_restitution(kn: float, gamman_abs: float, m_eff: float) -> float:
     return math.exp(-math.pi * gamman_abs / math.sqrt(disc))
 
 
-def hertz_effective_modulus(E: float, nu: float, wall: bool = False) -> float:
-    y = E / (1.0 - nu**2)
-    return y if wall else 0.5 * y
+def hertz_effective_modulus(E: float, nu: float) -> float:
+    """Y_eff of two bodies of the same material (particle-particle and particle-wall)."""
+    return 0.5 * E / (1.0 - nu**2)
 
 
 def hertz_elastic_contact_time_s(m_eff: float, r_eff: float, y_eff: float, v_impact: float) -> float:
@@ -150,7 +150,7 @@ def contact_numbers(scene: Scene) -> dict[str, float]:
             impact_speed_for_contact_time_m_s=v,
             contact_time_pair_s=tc,
             contact_time_wall_s=hertz_contact_time_s(
-                m, r, hertz_effective_modulus(c.youngs_modulus_pa, c.poisson_ratio, wall=True), v, c.restitution
+                m, r, hertz_effective_modulus(c.youngs_modulus_pa, c.poisson_ratio), v, c.restitution
             ),
             restitution_input=c.restitution,
             restitution_pair=e_actual,

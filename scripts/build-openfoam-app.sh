@@ -48,6 +48,15 @@ if [ "${SANDSTORM_FORCE_BUILD:-0}" != 1 ] && [ -x "$BIN" ] && [ "$(cat "$STAMP" 
 fi
 
 mkdir -p "$CACHE" "$BIN_DIR"
+# One build at a time (setup.sh may run from several shells at once); a second
+# caller waits here and then finds the stamp up to date.
+if command -v flock >/dev/null 2>&1; then
+  exec 9> "$CACHE/build.lock"
+  flock 9
+  if [ "${SANDSTORM_FORCE_BUILD:-0}" != 1 ] && [ -x "$BIN" ] && [ "$(cat "$STAMP" 2>/dev/null)" = "$WANT" ]; then
+    exit 0
+  fi
+fi
 : > "$LOG"
 START=$(date +%s)
 
@@ -189,13 +198,14 @@ source_openfoam() {
 # ---------------------------------------------------------------------------
 # Build
 # ---------------------------------------------------------------------------
-BUILD_DIR="$CACHE/build/sandFoam"
-rm -rf "$BUILD_DIR"
+mkdir -p "$CACHE/build"
+BUILD_ROOT=$(mktemp -d "$CACHE/build/sandFoam.XXXXXX")
+trap 'rm -rf "$BUILD_ROOT"' EXIT
+BUILD_DIR="$BUILD_ROOT/sandFoam"
 mkdir -p "$BUILD_DIR"
 cp -R "$APP_SRC/." "$BUILD_DIR/"
 rm -rf "$BUILD_DIR"/Make/linux* "$BUILD_DIR"/lnInclude
-BIN_TMP="$CACHE/build/bin"
-rm -rf "$BIN_TMP"
+BIN_TMP="$BUILD_ROOT/bin"
 mkdir -p "$BIN_TMP"
 
 if [ -n "${WM_PROJECT_DIR:-}" ] && command -v wmake >/dev/null 2>&1 && [ -d "${WM_PROJECT_DIR}/src/OpenFOAM" ]; then
@@ -224,6 +234,8 @@ else
 fi
 
 [ -x "$BIN_TMP/sandFoam" ] || fail "wmake finished but $BIN_TMP/sandFoam was not produced"
-mv -f "$BIN_TMP/sandFoam" "$BIN"
-printf '%s\n' "$WANT" > "$STAMP"
+mv -f "$BIN_TMP/sandFoam" "$BIN.new"
+mv -f "$BIN.new" "$BIN"
+printf '%s\n' "$WANT" > "$STAMP.new"
+mv -f "$STAMP.new" "$STAMP"
 say "built sandFoam in $(( $(date +%s) - START )) s -> $BIN"

@@ -73,7 +73,7 @@ def test_binary_collision_hooke_2d_matches_closed_form(liggghts_binary, tmp_path
     tc_ref = linear_contact_time_s(c.kn_n_m, c.gamman_kg_s, m / 2)
     assert e == pytest.approx(e_ref, rel=0.01)
     assert tc == pytest.approx(tc_ref, rel=0.01)
-    # the restitution depends on the mass: a 2D disk mass (4,500x heavier) would give e ~ 0.99
+    # the restitution depends on the mass: a LIGGGHTS 2D disk mass (4,500x heavier) would give e ~ 0.99
     assert e < 0.7
 
 
@@ -121,6 +121,10 @@ def test_settling_keeps_every_particle_and_packs(liggghts_binary, tmp_path):
     assert all((run / e.get("file")).is_file() for e in entries)
     last = read_particles(run / entries[-1].get("file"))
     assert last.count == n and np.all(np.diff(last.id) == 1)
+    # the 2D layer stays exactly planar: no z motion, spin about z only
+    assert np.all(last.position_m[:, 2] == 0) and np.all(last.velocity_m_s[:, 2] == 0)
+    assert np.all(last.angular_velocity_rad_s[:, :2] == 0)
+    assert np.any(last.angular_velocity_rad_s[:, 2] != 0)
 
 
 def test_lost_particle_is_an_error(liggghts_binary, tmp_path):

@@ -45,6 +45,7 @@ def _variants():
     v["contact"]["rolling_friction"] = 0.1
     out["rolling"] = v
     out["hertz"] = case_dict("binary-collision")
+    out["coupled"] = case_dict("quickstart")
     return {k: scene_from_dict(d) for k, d in out.items()}
 
 
@@ -72,8 +73,9 @@ def test_every_optional_effect_is_exercised_both_ways():
 def test_periodic_x_and_2d():
     deck = render_deck(VARIANTS["settling"])
     assert re.search(r"^boundary\s+p f p$", deck, re.M)
-    assert re.search(r"^dimension\s+2$", deck, re.M)
-    assert "enforce2d" in deck
+    # one layer of spheres in a 3D box: LIGGGHTS' dimension 2 would integrate disks
+    assert re.search(r"^dimension\s+3$", deck, re.M)
+    assert "enforce2d" not in deck
     assert "thermo_modify   lost error" in deck
 
 
@@ -103,6 +105,20 @@ def test_dry_scene_renders_no_gas_case():
     assert "gas" not in rec["effects"] and rec["scene"]["gas"] is None
 
 
+def test_coupled_scene_renders_gas_case_and_no_run_command():
+    scene = VARIANTS["coupled"]
+    files = render_run_files(scene)
+    gas = {k for k in files if k.startswith("gas/")}
+    assert {"gas/system/blockMeshDict", "gas/system/controlDict", "gas/0/U", "gas/0/k", "gas/0/epsilon"} <= gas
+    deck = files["in.liggghts"]
+    assert not re.search(r"^run\s", deck, re.M)
+    assert "fix             drag all property/atom" in deck
+    laminar = copy.deepcopy(case_dict("quickstart"))
+    laminar["gas"]["turbulence"] = "laminar"
+    lam = render_run_files(scene_from_dict(laminar))
+    assert "gas/0/k" not in lam and "gas/0/epsilon" not in lam
+
+
 def test_run_json_derived_numbers():
     scene = VARIANTS["settling"]
     rec = json.loads(render_run_files(scene)["run.json"])
@@ -117,10 +133,13 @@ def test_run_json_derived_numbers():
     assert d["restitution_pair"] == pytest.approx(0.59, abs=0.005)
 
 
-def test_2d_density_gives_sphere_mass():
+def test_2d_layer_has_true_density_and_room_in_z():
     scene = VARIANTS["settling"]
-    r = scene.particles.radius_m
-    assert liggghts_density(scene) * math.pi * r**2 == pytest.approx(scene.particles.mass_kg, rel=1e-12)
+    assert liggghts_density(scene) == scene.particles.density_kg_m3
+    text = render_data_file(scene, initial_state(scene))
+    zlo, zhi = (float(v) for v in text.split("zlo zhi")[0].splitlines()[-1].split())
+    # the z period exceeds the neighbour cutoff (2 r + skin = 1.5 d): no particle meets its image
+    assert zhi - zlo > 1.5 * scene.particles.diameter_m and zlo < 0 < zhi
 
 
 def test_data_file_full_precision_and_no_overlap():

@@ -127,5 +127,9 @@ volScalarField nuEff
         IOobject::NO_READ,
         IOobject::AUTO_WRITE
     ),
-    turbulence->nuEff()
+    mesh,
+    dimensionedScalar("zero", dimViscosity, 0.0)
 );
+// (assigned, not constructed from turbulence->nuEff(): that temporary has the
+// same name and would keep this field out of the object registry, unwritten)
+nuEff = turbulence->nuEff();

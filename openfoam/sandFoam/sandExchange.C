@@ -253,8 +253,8 @@ WaitResult waitForFile
 {
     const double start = now();
     double lastPeerCheck = start;
-    long sleepNs = 5000;              // 5 us, doubled up to 1 ms
-    const long maxSleepNs = 1000000;
+    long sleepNs = 5000;              // 5 us, doubled up to 0.2 ms
+    const long maxSleepNs = 200000;
 
     for (;;)
     {

@@ -40,7 +40,6 @@ Description
 #include "turbulentTransportModel.H"
 #include "pimpleControl.H"
 #include "zeroGradientFvPatchFields.H"
-#include "SolverPerformance.H"
 
 #include "sandExchange.H"
 
@@ -257,8 +256,6 @@ int main(int argc, char *argv[])
     {
         const label next = runTime.timeIndex() + 1;
         logThisStep = (next % logInterval == 0);
-        solverPerformance::debug = logThisStep ? 1 : 0;
-        SolverPerformance<vector>::debug = logThisStep ? 1 : 0;
 
         if (coupled)
         {
@@ -374,6 +371,15 @@ int main(int argc, char *argv[])
 
         const double tSolve0 = sandExchange::now();
 
+        // Between log steps the per-step output (solver residuals, PIMPLE
+        // iterations, and also any warning of that step) is suppressed; a
+        // coupled run has 10^5 - 10^6 steps.
+        const int infoLevel = messageStream::level;
+        if (!logThisStep)
+        {
+            messageStream::level = 0;
+        }
+
         // --- Pressure-velocity PIMPLE corrector loop
         while (pimple.loop())
         {
@@ -393,6 +399,7 @@ int main(int argc, char *argv[])
         }
 
         nuEff = turbulence->nuEff();
+        messageStream::level = infoLevel;
 
         if (coupled)
         {

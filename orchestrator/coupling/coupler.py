@@ -106,7 +106,7 @@ def run_coupled(
             state = gas.step(feed.alpha, feed.ksl, feed.source)
             u = state.U
             t2 = time.perf_counter()
-            force = particle_force(feed, u, v)
+            force = particle_force(feed, u)
             if c.two_way:
                 imbalance = momentum_imbalance(feed, force, u, gas_cfg.density_kg_m3, volumes)
                 worst = max(worst, imbalance)

@@ -2,21 +2,21 @@
 
 Per particle p in cell c, with K_p the drag law's coefficient (F = K (u_f - u_p)):
 
-    K'_p = K_p / (1 + K_p dt_f / m_p)
+    K'_p = K_p / (1 + K_p dt_f / m_p),   w_p = u_p - c_p + g dt_f
 
-is the drag coefficient of one implicit-Euler step of the drag relaxation, so the
-particle's slip can never overshoot however short its response time is against dt_f.
-The gas solves its momentum with the implicit sink Ksl_c U_c and the explicit source S_c:
+K'_p is the drag coefficient of one implicit-Euler step of the drag relaxation, so the
+particle's slip can never overshoot however short its response time is against dt_f;
+w_p is the velocity the drag relaxes from, including the known body force over the step,
+so a particle settling in still air keeps exactly the drag law's terminal velocity.
+c_p = u_f(x_p) - U_c is the interpolation correction (zero for cell values, lagged one
+step for linear interpolation). The gas solves its momentum with the implicit sink
+Ksl_c U_c and the explicit source S_c:
 
-    Ksl_c = sum_p K'_p / (rho_f V_c),   S_c = sum_p K'_p (u_p - c_p) / (rho_f V_c)
+    Ksl_c = sum_p K'_p / (rho_f V_c),   S_c = sum_p K'_p w_p / (rho_f V_c)
 
-where c_p = u_f(x_p) - U_c is the interpolation correction (zero for cell values, lagged
-one step for linear interpolation). After the gas step the particle force is
-
-    F_p = K'_p (U_c^{new} + c_p - u_p),
-
-so sum_p F_p = rho_f sum_c V_c (Ksl_c U_c^{new} - S_c): particles and gas exchange equal
-and opposite momentum every step, to round-off (:func:`momentum_imbalance` checks it).
+and after the gas step the particle force is F_p = K'_p (U_c^{new} - w_p), so
+sum_p F_p = rho_f sum_c V_c (Ksl_c U_c^{new} - S_c): particles and gas exchange equal and
+opposite momentum every step, to round-off (:func:`momentum_imbalance` checks it).
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ class GasFeed:
     source: np.ndarray  # (cells, 3) m/s2
     k_eff: np.ndarray  # (N,) kg/s
     cells: np.ndarray  # (N,)
-    correction: np.ndarray  # (N, 3) m/s
+    relax_from: np.ndarray  # (N, 3) m/s, w_p
     voids: VoidFraction
 
 
@@ -54,25 +54,28 @@ def prepare_exchange(scene, mesh, volumes, x, v, u_cells) -> GasFeed:
     corr = u_at - u_cells[cells]
     k = drag_coefficient(c.drag_law, u_at, v, vf.alpha[cells], p.diameter_m, gas.density_kg_m3, gas.viscosity_pa_s)
     k_eff = k / (1.0 + k * c.fluid_dt_s / p.mass_kg)
+    w = v - corr
+    if scene.gravity is not None:
+        w = w.copy()
+        w[:, 1] -= scene.gravity.acceleration_m_s2 * c.fluid_dt_s
     n_cells = mesh.n_cells
     if c.two_way:
         scale = 1.0 / (gas.density_kg_m3 * volumes)
         ksl = np.bincount(cells, weights=k_eff, minlength=n_cells) * scale
-        rel = v - corr
         source = np.column_stack(
-            [np.bincount(cells, weights=k_eff * rel[:, i], minlength=n_cells) * scale for i in range(3)]
+            [np.bincount(cells, weights=k_eff * w[:, i], minlength=n_cells) * scale for i in range(3)]
         )
         alpha = vf.alpha
     else:
         ksl = np.zeros(n_cells)
         source = np.zeros((n_cells, 3))
         alpha = np.ones(n_cells)
-    return GasFeed(alpha, ksl, source, k_eff, cells, corr, vf)
+    return GasFeed(alpha, ksl, source, k_eff, cells, w, vf)
 
 
-def particle_force(feed: GasFeed, u_cells_new: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """F_p = K'_p (U_c^new + c_p - u_p), (N, 3) in N."""
-    return feed.k_eff[:, None] * (u_cells_new[feed.cells] + feed.correction - v)
+def particle_force(feed: GasFeed, u_cells_new: np.ndarray) -> np.ndarray:
+    """F_p = K'_p (U_c^new - w_p), (N, 3) in N."""
+    return feed.k_eff[:, None] * (u_cells_new[feed.cells] - feed.relax_from)
 
 
 def momentum_imbalance(feed: GasFeed, force: np.ndarray, u_cells_new: np.ndarray, rho_f: float, volumes) -> float:

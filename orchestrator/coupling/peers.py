@@ -143,12 +143,12 @@ class ReferencePeer:
         self._log.write("step atoms ke rke\n")
         self.ids = np.arange(1, self.engine.n + 1)
         self._outputs(0)
-        return self.ids, self.engine.positions, self.engine.velocities
+        return self.ids, self.engine.positions(), self.engine.velocities()
 
     def _outputs(self, step: int) -> None:
         e = self.engine
         if step % self.thermo_every == 0:
-            ke, rke = e.kinetic_energy
+            ke, rke = e.kinetic_energy()
             self._log.write(f"{step} {e.n} {ke:.8e} {rke:.8e}\n")
             self._log.flush()
         if step % self.dump_every == 0:
@@ -166,7 +166,7 @@ class ReferencePeer:
             self._outputs(e.step_count)
         if e.step_count < start + self.k:
             e.step(start + self.k - e.step_count)
-        return e.positions, e.velocities
+        return e.positions(), e.velocities()
 
     def stop(self) -> None:
         self.close()

@@ -154,17 +154,27 @@ def wait_for_file(
     alive: Optional[Callable[[], bool]] = None,
     *,
     poll_min_s: float = 5e-6,
-    poll_max_s: float = 1e-3,
+    poll_max_s: float = 2e-4,
     alive_every_s: float = 0.05,
+    expect_s: float = 0.0,
 ) -> WaitOutcome:
     """Poll for ``path`` with an escalating sleep (poll_min_s doubling to poll_max_s).
 
+    ``expect_s``: the file is not expected before this many seconds (e.g. most of the
+    last step's duration); the first sleep is that long, capped at ``alive_every_s``
+    per sleep, so a long solve costs few wake-ups and the hand-over stays short.
     Returns "ready" when the file exists, "dead" as soon as ``alive()`` says the
     peer is gone (checked every ``alive_every_s``), "timeout" after ``timeout_s``.
     """
     p = os.fspath(path)
     exists = os.path.exists
     start = last = time.monotonic()
+    while expect_s > 0 and not exists(p):
+        chunk = min(expect_s, alive_every_s)
+        time.sleep(chunk)
+        expect_s -= chunk
+        if alive is not None and not alive():
+            return "ready" if exists(p) else "dead"
     sleep = poll_min_s
     while True:
         if exists(p):

@@ -1,14 +1,15 @@
 """The LIGGGHTS input deck of a scene, assembled from one fragment per effect.
 
-2D scenes use ``dimension 2``. LIGGGHTS then gives a particle the mass of a disk
-(density x pi r^2), so the data file carries the areal density 2/3 d rho that makes
-that mass equal to the sphere's (pi d^3 rho / 6); the moment of inertia of
-``nve/sphere`` is then the sphere's m d^2 / 10 as well.
+2D scenes are one layer of spheres in a 3D box: every centre at z = 0, z periodic with
+a period of ``SLAB_PERIOD_DIAMETERS`` diameters (no particle meets its own image), and
+no z velocity or x/y spin. Every contact normal, wall normal, gravity and drag then lies
+in the x-y plane, so the motion stays exactly planar, while mass (pi d^3 rho / 6) and
+moment of inertia (m d^2 / 10) are the sphere's. LIGGGHTS' ``dimension 2`` is not used:
+it gives particles the mass of a disk (density x pi r^2) and, in ``nve/sphere``, the
+inertia of a disk (m r^2 / 2).
 """
 
 from __future__ import annotations
-
-import math
 
 from ...effects import resolve_effects
 from ...placement import InitialState
@@ -19,14 +20,13 @@ from ...templating import render
 DECK_FILE = "in.liggghts"
 DATA_FILE = "particles.data"
 NEIGHBOUR_SKIN_DIAMETERS = 0.5
+SLAB_PERIOD_DIAMETERS = 4.0
+"""z period of a 2D scene's single layer: beyond the neighbour cutoff (1.5 d), so no ghosts."""
 
 
 def liggghts_density(scene: Scene) -> float:
-    """The density LIGGGHTS must be given so each particle has the sphere's mass."""
-    p = scene.particles
-    if scene.domain.dimension == "2d":
-        return p.mass_kg / (math.pi * p.radius_m**2)
-    return p.density_kg_m3
+    """The density LIGGGHTS is given: the sphere's, in 2D too (the deck is a 3D layer)."""
+    return scene.particles.density_kg_m3
 
 
 def model_args(scene: Scene) -> str:
@@ -64,7 +64,7 @@ def deck_context(scene: Scene) -> dict:
     return {
         "scene": scene,
         "c": scene.contact,
-        "dimension": 2 if dom.dimension == "2d" else 3,
+        "dimension": 3,
         "boundary": ("p" if dom.periodic_x else "f", "f", zb),
         "skin_m": NEIGHBOUR_SKIN_DIAMETERS * p.diameter_m,
         "dt_s": dt,
@@ -103,7 +103,7 @@ def render_data_file(scene: Scene, state: InitialState) -> str:
     p = scene.particles
     n = p.count
     if dom.dimension == "2d":
-        zlo, zhi = -p.diameter_m, p.diameter_m
+        zlo, zhi = -0.5 * SLAB_PERIOD_DIAMETERS * p.diameter_m, 0.5 * SLAB_PERIOD_DIAMETERS * p.diameter_m
     else:
         zlo, zhi = 0.0, scene.depth_m
     rho = liggghts_density(scene)

@@ -1,0 +1,123 @@
+"""Coupling overhead: a coupled run against the DEM alone and the gas alone on the same steps.
+
+    python -m orchestrator.bench_coupling [--steps N] [--seed-size]
+
+For a scene and N fluid steps it measures, in one process:
+
+- coupled: the coupler loop of ``run_coupled`` (start-up excluded: both codes are up);
+- DEM alone: LIGGGHTS running the same particles for N x k steps with the dry deck,
+  timed from two runs of different length so start-up cancels;
+- gas alone: sandFoam standalone for N steps on the same mesh, likewise from two runs;
+
+and prints overhead = (coupled - DEM - gas) / (DEM + gas), the target being <= 10%.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import tempfile
+import time
+from pathlib import Path
+
+from .coupling.coupler import run_coupled
+from .dem.liggghts.runner import LiggghtsSolver
+from .scene import Scene, load_scene, scene_from_dict
+
+LOOP_RE = re.compile(r"Loop time of ([0-9.eE+-]+) on")
+
+
+def _with(scene: Scene, **sections) -> Scene:
+    data = scene.model_dump(mode="json")
+    for key, value in sections.items():
+        if value is None:
+            data.pop(key, None)
+        else:
+            data[key] = {**(data.get(key) or {}), **value}
+    return scene_from_dict(data)
+
+
+def seed_sized(scene: Scene) -> Scene:
+    """The seed's bed: 11,000 particles in 0.15 m x 0.35 m."""
+    data = scene.model_dump(mode="json")
+    data["name"] = "seed-size-bench"
+    data["domain"].update(length_x_m=0.15, height_y_m=0.35)
+    data["particles"].update(count=11000, fill_y_max_m=0.012)
+    data["gas"]["mesh"].update(cells_x=30, cells_y=70)
+    return scene_from_dict(data)
+
+
+def dem_alone_per_step(scene: Scene, work: Path, steps: int) -> float:
+    """Seconds per DEM step of raw LIGGGHTS on the dry deck (LIGGGHTS' own loop time)."""
+    dry = _with(scene, gas=None, coupling=None, time={"duration_s": steps * scene.time.dem_dt_s},
+                output={"particles_interval_s": steps * scene.time.dem_dt_s, "contacts": False})
+    run = work / "dem-alone"
+    solver = LiggghtsSolver(dry)
+    solver.write_input(run)
+    solver.execute(run)
+    m = LOOP_RE.findall((run / "log.liggghts").read_text())
+    return float(m[-1]) / steps
+
+
+def gas_alone_per_step(scene: Scene, work: Path, steps: int) -> float:
+    from .gas.case import case_options
+    from .gas.solver import GasSolver
+
+    dt = scene.coupling.fluid_dt_s
+    walls = {}
+    for n in (max(steps // 4, 1), steps + max(steps // 4, 1)):
+        opts = case_options(scene, "standalone", delta_t=dt, end_time=n * dt, write_interval=1e9 * dt, log_interval=100)
+        g = GasSolver(scene, options=opts)
+        g.write_input(work / f"gas-alone-{n}")
+        walls[n] = g.run_tool("sandFoam", [])
+    (n1, t1), (n2, t2) = sorted(walls.items())
+    return (t2 - t1) / (n2 - n1)
+
+
+def coupled_loop(scene: Scene, work: Path, steps: int, dem: str = "liggghts") -> dict:
+    run = work / f"coupled-{dem}"
+    run.mkdir(parents=True, exist_ok=True)
+    r = run_coupled(scene, run, dem, max_fluid_steps=steps)
+    t = r.timing
+    return {"loop_s": t.prepare_s + t.gas_s + t.dem_s, "prepare_s": t.prepare_s, "gas_s": t.gas_s, "dem_s": t.dem_s}
+
+
+def bench(scene: Scene, steps: int) -> dict:
+    k = scene.coupling.dem_steps_per_fluid_step
+    with tempfile.TemporaryDirectory(prefix="sandstorm-bench-") as tmp:
+        work = Path(tmp)
+        coupled = coupled_loop(scene, work, steps)
+        dem = dem_alone_per_step(scene, work, steps * k) * steps * k
+        gas = gas_alone_per_step(scene, work, steps) * steps
+    overhead = (coupled["loop_s"] - dem - gas) / (dem + gas)
+    return {"scene": scene.name, "particles": scene.particles.count, "fluid_steps": steps,
+            "coupled_s": coupled["loop_s"], "dem_alone_s": dem, "gas_alone_s": gas, "overhead": overhead,
+            "coupler_own_s": coupled["prepare_s"], "coupled_gas_s": coupled["gas_s"], "coupled_dem_s": coupled["dem_s"]}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scene", default="cases/quickstart")
+    ap.add_argument("--steps", type=int, default=500)
+    ap.add_argument("--seed-size", action="store_true", help="also the seed-sized bed (11,000 particles)")
+    args = ap.parse_args(argv)
+    base = load_scene(args.scene)
+    scenes = [base] + ([seed_sized(base)] if args.seed_size else [])
+    rows = []
+    for sc in scenes:
+        t0 = time.perf_counter()
+        rows.append(bench(sc, args.steps))
+        print(f"[bench] {sc.name}: measured in {time.perf_counter() - t0:.0f} s", flush=True)
+    print()
+    print(f"{'scene':18s} {'N':>6s} {'steps':>6s} {'coupled s':>10s} {'DEM alone':>10s} {'gas alone':>10s}"
+          f" {'overhead':>9s} {'coupler own':>12s}")
+    for r in rows:
+        print(f"{r['scene']:18s} {r['particles']:6d} {r['fluid_steps']:6d} {r['coupled_s']:10.2f}"
+              f" {r['dem_alone_s']:10.2f} {r['gas_alone_s']:10.2f} {100 * r['overhead']:8.1f}%"
+              f" {r['coupler_own_s']:11.2f}s")
+    print("\noverhead = (coupled - DEM alone - gas alone) / (DEM alone + gas alone); target <= 10%")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,82 @@
+"""The gas mesh of a scene, as blockMesh builds it from templates/openfoam/system/blockMeshDict.
+
+One hex block, cells numbered x fastest, then y, then z (blockMesh's order); y
+graded with simpleGrading: expansion ratio R = top cell / bottom cell, so the
+cell heights grow geometrically by R**(1/(n-1)) from the bed up.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..scene import Scene
+
+
+def graded_edges(length: float, n: int, ratio: float) -> np.ndarray:
+    """The n+1 face positions of n cells over [0, length] with last/first cell = ratio."""
+    if n == 1 or abs(ratio - 1.0) < 1e-12:
+        return np.linspace(0.0, length, n + 1)
+    r = ratio ** (1.0 / (n - 1))
+    sizes = r ** np.arange(n)
+    sizes *= length / sizes.sum()
+    edges = np.concatenate([[0.0], np.cumsum(sizes)])
+    edges[-1] = length
+    return edges
+
+
+@dataclass(frozen=True)
+class BlockMesh:
+    nx: int
+    ny: int
+    nz: int
+    x_edges: np.ndarray
+    y_edges: np.ndarray
+    z_edges: np.ndarray
+
+    @property
+    def n_cells(self) -> int:
+        return self.nx * self.ny * self.nz
+
+    @property
+    def y_centres(self) -> np.ndarray:
+        return 0.5 * (self.y_edges[1:] + self.y_edges[:-1])
+
+    def centres(self) -> np.ndarray:
+        """(n_cells, 3) cell centres in blockMesh order."""
+        xc = 0.5 * (self.x_edges[1:] + self.x_edges[:-1])
+        yc = self.y_centres
+        zc = 0.5 * (self.z_edges[1:] + self.z_edges[:-1])
+        z, y, x = np.meshgrid(zc, yc, xc, indexing="ij")
+        return np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+
+    def volumes(self) -> np.ndarray:
+        dx, dy, dz = np.diff(self.x_edges), np.diff(self.y_edges), np.diff(self.z_edges)
+        z, y, x = np.meshgrid(dz, dy, dx, indexing="ij")
+        return (x * y * z).ravel()
+
+    def row_index(self) -> np.ndarray:
+        """(n_cells,) the y row j of each cell."""
+        return np.tile(np.repeat(np.arange(self.ny), self.nx), self.nz)
+
+    def by_rows(self, values: np.ndarray) -> np.ndarray:
+        """Average a per-cell array over x and z: one value per y row (homogeneous cases)."""
+        v = np.asarray(values).reshape((self.nz, self.ny, self.nx) + np.asarray(values).shape[1:])
+        return v.mean(axis=(0, 2))
+
+
+def block_mesh(scene: Scene) -> BlockMesh:
+    if scene.gas is None:
+        raise ValueError(f"scene {scene.name} has no [gas] section")
+    m = scene.gas.mesh
+    dom = scene.domain
+    nz = 1 if dom.dimension == "2d" else m.cells_z
+    return BlockMesh(
+        nx=m.cells_x,
+        ny=m.cells_y,
+        nz=nz,
+        x_edges=np.linspace(0.0, dom.length_x_m, m.cells_x + 1),
+        y_edges=graded_edges(dom.height_y_m, m.cells_y, m.grading_y),
+        z_edges=np.linspace(0.0, scene.depth_m, nz + 1),
+    )

@@ -1,0 +1,367 @@
+"""GasSolver: the OpenFOAM gas phase of a run, driven as ONE persistent sandFoam process.
+
+    solver = GasSolver(scene)
+    solver.write_input(run_dir)            # case in run_dir/gas, blockMesh -> gas/log.blockMesh
+    state0 = solver.execute(run_dir)       # starts sandFoam -coupled, returns the initial state
+    for n in 1..N:
+        state = solver.step(alpha, ksl, source)   # one fluid step through the exchange files
+    solver.stop()                          # stop request; sandFoam writes its last time and exits 0
+    results = solver.read_results(run_dir) # the latest OpenFOAM time directory
+
+Standalone (no coupler): ``GasSolver(scene, options=case_options(scene, "standalone", ...),
+fields={...})``, then ``execute`` marches to endTime and returns the wall time.
+Every tool writes its own ``log.<tool>`` in the case directory.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping, Optional, Sequence
+
+import numpy as np
+
+from ..errors import ResultReadError, SetupError, SolverFailed
+from ..scene import Scene
+from .case import CaseOptions, FieldValue, case_options, render_case, write_case
+from .exchange import FLAG_TURBULENT, Exchange, Record, wait_for_file
+from .foamio import read_internal_field, time_dirs
+from .mesh import BlockMesh, block_mesh
+from .profile import OpenFOAMProfile
+
+CASE_DIR = "gas"
+EXCHANGE_DIR = "exchange"
+START_TIMEOUT_S = 120.0
+
+
+@dataclass(frozen=True)
+class GasState:
+    """What sandFoam returns after a fluid step (cell-centre values, blockMesh order)."""
+
+    step: int
+    time: float
+    U: np.ndarray  # (n, 3) m/s
+    p: np.ndarray  # (n,) kinematic pressure m2/s2
+    nu_eff: np.ndarray  # (n,) m2/s
+    k: np.ndarray  # (n,) m2/s2 (zeros when laminar)
+    epsilon: np.ndarray  # (n,) m2/s3 (zeros when laminar)
+    turbulent: bool
+
+    @classmethod
+    def from_record(cls, rec: Record) -> "GasState":
+        d = rec.data
+        return cls(
+            step=rec.step,
+            time=rec.time,
+            U=d[:, 0:3],
+            p=d[:, 3],
+            nu_eff=d[:, 4],
+            k=d[:, 5],
+            epsilon=d[:, 6],
+            turbulent=bool(rec.flags & FLAG_TURBULENT),
+        )
+
+
+@dataclass(frozen=True)
+class GasResults:
+    """One OpenFOAM time directory of the case."""
+
+    case_dir: Path
+    time: float
+    times: tuple[float, ...]
+    mesh: BlockMesh
+    U: np.ndarray
+    p: np.ndarray
+    nu_eff: Optional[np.ndarray]
+    k: Optional[np.ndarray]
+    epsilon: Optional[np.ndarray]
+    alpha: np.ndarray
+
+    def shear_stress(self, density: float) -> tuple[np.ndarray, np.ndarray]:
+        """Row-averaged air shear stress rho alpha nuEff dU/dy on the interior y faces.
+
+        Face values as the solver forms them: alpha nuEff interpolated linearly
+        between the two cell centres, dU/dy the difference over their distance.
+        Returns (face heights, stress in Pa).
+        """
+        if self.nu_eff is None:
+            raise ResultReadError(f"{self.case_dir}: time {self.time} has no nuEff field")
+        yc = self.mesh.y_centres
+        u = self.mesh.by_rows(self.U[:, 0])
+        g = self.mesh.by_rows(self.alpha * self.nu_eff)
+        yf = self.mesh.y_edges[1:-1]
+        w = (yf - yc[:-1]) / (yc[1:] - yc[:-1])
+        g_f = (1 - w) * g[:-1] + w * g[1:]
+        return yf, density * g_f * np.diff(u) / np.diff(yc)
+
+
+@dataclass
+class ExchangeTiming:
+    """Coupler-side wall time of the exchange, accumulated over steps (s)."""
+
+    steps: int = 0
+    write_s: float = 0.0
+    wait_s: float = 0.0
+    read_s: float = 0.0
+    per_step: list = field(default_factory=list)  # round trip of each step (s)
+
+
+class GasSolver:
+    """The gas phase of a run: the case, one sandFoam process, the exchange."""
+
+    name = "sandFoam"
+
+    def __init__(
+        self,
+        scene: Scene,
+        profile: Optional[OpenFOAMProfile] = None,
+        *,
+        options: Optional[CaseOptions] = None,
+        fields: Optional[Mapping[str, FieldValue]] = None,
+        timeout_s: float = 60.0,
+        exchange_dir: Optional[Path] = None,
+    ):
+        if scene.gas is None:
+            raise SetupError(f"scene {scene.name} has no [gas] section: no gas solver to run")
+        self.scene = scene
+        self.options = options or case_options(scene)
+        self.fields = dict(fields or {})
+        self.timeout_s = float(timeout_s)
+        self.exchange_dir = Path(exchange_dir) if exchange_dir is not None else None
+        self._profile = profile
+        self.mesh = block_mesh(scene)
+        self.n_cells = self.mesh.n_cells
+        self.proc: Optional[subprocess.Popen] = None
+        self.exchange: Optional[Exchange] = None
+        self.case: Optional[Path] = None
+        self.command: list[str] = []
+        self.current_step = 0
+        self.timing = ExchangeTiming()
+        self._send_s = 0.0
+        self._log_handle = None
+
+    # ------------------------------------------------------------------
+    @property
+    def profile(self) -> OpenFOAMProfile:
+        if self._profile is None:
+            self._profile = OpenFOAMProfile.detect()
+        return self._profile
+
+    def _env(self) -> dict[str, str]:
+        env = self.profile.env()
+        env["PWD"] = os.path.abspath(self.case)  # OpenFOAM warns when PWD is not the working directory
+        return env
+
+    @staticmethod
+    def case_dir(run_dir: Path) -> Path:
+        return Path(run_dir) / CASE_DIR
+
+    @property
+    def log_file(self) -> Path:
+        assert self.case is not None
+        return self.case / f"log.{self.name}"
+
+    # ------------------------------------------------------------------
+    def write_input(self, run_dir: Path) -> Path:
+        """Render the case into run_dir/gas and mesh it (log.blockMesh). Returns the case dir."""
+        case = self.case_dir(run_dir)
+        case.mkdir(parents=True, exist_ok=True)
+        write_case(render_case(self.scene, self.options, fields=self.fields), case)
+        self.case = case
+        self.run_tool("blockMesh", [])
+        owner = case / "constant" / "polyMesh" / "owner"
+        if not owner.is_file():
+            raise SolverFailed("blockMesh", "no mesh was written", run_dir=case, log_file=case / "log.blockMesh")
+        return case
+
+    def run_tool(self, tool: str, args: Sequence[str], *, log_name: Optional[str] = None) -> float:
+        """Run a stock OpenFOAM tool in the case (argv list, log.<tool>); returns wall time."""
+        assert self.case is not None, "write_input first"
+        exe = self.profile.sandfoam if tool == self.name else self.profile.tool(tool)
+        cmd = [str(exe), "-case", str(self.case), *args]
+        log = self.case / (log_name or f"log.{tool}")
+        t0 = time.perf_counter()
+        with open(log, "w") as fh:
+            try:
+                rc = subprocess.run(cmd, cwd=self.case, env=self._env(), stdout=fh, stderr=subprocess.STDOUT).returncode
+            except OSError as exc:
+                raise SetupError(f"cannot run {exe}: {exc}") from None
+        wall = time.perf_counter() - t0
+        if rc != 0:
+            raise SolverFailed(tool, f"exit code {rc}", command=cmd, run_dir=self.case, log_file=log)
+        return wall
+
+    # ------------------------------------------------------------------
+    def execute(self, run_dir: Path, *, coupler_pid: Optional[int] = None):
+        """Coupled mode: start sandFoam and return the initial GasState.
+        Standalone mode: march to endTime; return the wall time in s."""
+        case = self.case_dir(run_dir)
+        if self.case is None:
+            self.case = case
+        if not (case / "constant" / "polyMesh" / "owner").is_file():
+            raise SetupError(f"{case} has no mesh: call write_input first")
+        if self.options.mode == "standalone":
+            return self.run_tool(self.name, [])
+        return self.start(coupler_pid=coupler_pid)
+
+    def start(self, *, coupler_pid: Optional[int] = None) -> GasState:
+        if self.proc is not None:
+            raise SetupError("sandFoam is already running for this solver")
+        assert self.case is not None
+        pid = os.getpid() if coupler_pid is None else coupler_pid
+        # default <case>/exchange; a tmpfs directory (e.g. under /dev/shm) saves file-system time
+        self.exchange = Exchange(self.exchange_dir or (self.case / EXCHANGE_DIR))
+        self.exchange.prepare(coupler_pid=pid)
+        self.command = [
+            str(self.profile.sandfoam),
+            "-case", str(self.case),
+            "-coupled",
+            "-exchange", str(self.exchange.dir),
+            "-couplerPid", str(pid),
+            "-timeout", f"{self.timeout_s:g}",
+        ]
+        self._log_handle = open(self.log_file, "w")
+        try:
+            self.proc = subprocess.Popen(
+                self.command, cwd=self.case, env=self._env(), stdout=self._log_handle, stderr=subprocess.STDOUT
+            )
+        except OSError as exc:
+            self._log_handle.close()
+            raise SetupError(f"cannot start {self.command[0]}: {exc}") from None
+        self.current_step = 0
+        self.timing = ExchangeTiming()
+        return self._receive(0, max(self.timeout_s, START_TIMEOUT_S), timed=False)
+
+    def _alive(self) -> bool:
+        return self.proc is not None and self.proc.poll() is None
+
+    def _failed(self, reason: str) -> SolverFailed:
+        if self._log_handle is not None:
+            self._log_handle.flush()
+        return SolverFailed(self.name, reason, command=self.command, run_dir=self.case, log_file=self.log_file)
+
+    def send(self, step: int, alpha: FieldValue, ksl: FieldValue, source: FieldValue) -> None:
+        """Write the coupler's record of fluid step ``step`` (alpha, Ksl in 1/s, source in m/s2)."""
+        if self.exchange is None or self.proc is None:
+            raise SetupError("sandFoam is not running: call execute first")
+        n = self.n_cells
+        t0 = time.perf_counter()
+        alpha = np.broadcast_to(np.asarray(alpha, dtype=float), (n,))
+        ksl = np.broadcast_to(np.asarray(ksl, dtype=float), (n,))
+        self.exchange.write_to_gas(step, alpha, ksl, source, time=step * self.options.delta_t)
+        self._send_s = time.perf_counter() - t0
+        self.timing.write_s += self._send_s
+
+    def receive(self, step: int) -> GasState:
+        return self._receive(step, self.timeout_s)
+
+    def _receive(self, step: int, timeout_s: float, timed: bool = True) -> GasState:
+        assert self.exchange is not None
+        path = self.exchange.from_gas(step)
+        t0 = time.perf_counter()
+        # sleep through most of the solve (the fastest recent step) before polling finely
+        recent = self.timing.per_step[-20:]
+        expect = 0.8 * (min(recent) - self._send_s) if recent else 0.0
+        outcome = wait_for_file(path, timeout_s, self._alive, expect_s=max(0.0, expect))
+        t1 = time.perf_counter()
+        if outcome == "dead":
+            rc = self.proc.poll() if self.proc else None
+            self._close()
+            raise self._failed(f"sandFoam exited (code {rc}) before writing step {step} ({path.name})")
+        if outcome == "timeout":
+            raise self._failed(f"no output for step {step} ({path.name}) within {timeout_s:g} s")
+        rec = self.exchange.read_from_gas(step, self.n_cells)
+        path.unlink()
+        t2 = time.perf_counter()
+        if timed:
+            self.timing.wait_s += t1 - t0
+            self.timing.read_s += t2 - t1
+        self.current_step = step
+        return GasState.from_record(rec)
+
+    def step(self, alpha: FieldValue, ksl: FieldValue, source: FieldValue = (0.0, 0.0, 0.0)) -> GasState:
+        """One fluid step: send the coupler's fields, wait for and return sandFoam's answer."""
+        n = self.current_step + 1
+        t0 = time.perf_counter()
+        self.send(n, alpha, ksl, source)
+        state = self.receive(n)
+        self.timing.steps += 1
+        self.timing.per_step.append(time.perf_counter() - t0)
+        return state
+
+    def stop(self, timeout_s: float = 60.0) -> int:
+        """Ask sandFoam to stop (it writes its last time directory) and wait for it."""
+        if self.proc is None:
+            return 0
+        if self.proc.poll() is None and self.exchange is not None:
+            self.exchange.request_stop()
+        try:
+            rc = self.proc.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            self.kill()
+            raise self._failed(f"did not stop within {timeout_s:g} s of the stop request; killed") from None
+        self._close()
+        if rc != 0:
+            raise self._failed(f"exit code {rc} after the stop request")
+        return rc
+
+    def kill(self) -> None:
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+        self._close()
+
+    def _close(self) -> None:
+        if self._log_handle is not None:
+            self._log_handle.close()
+            self._log_handle = None
+        if self.proc is not None and self.proc.poll() is not None:
+            self.proc = None
+
+    def __enter__(self) -> "GasSolver":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.kill()
+
+    # ------------------------------------------------------------------
+    def read_mesh(self) -> Record:
+        """Cell centres and volumes as sandFoam wrote them (coupled mode)."""
+        if self.exchange is None:
+            raise SetupError("no exchange directory: call execute first")
+        return self.exchange.read_mesh()
+
+    def read_results(self, run_dir: Path, time_value: Optional[float] = None) -> GasResults:
+        """Fields of the latest (or the given) time directory of the case."""
+        case = self.case_dir(run_dir)
+        times = time_dirs(case)
+        if not times:
+            raise ResultReadError(f"{case}: no time directories")
+        if time_value is None:
+            t, tdir = times[-1]
+        else:
+            match = [(t, p) for t, p in times if abs(t - time_value) <= 1e-9 * max(1.0, abs(time_value))]
+            if not match:
+                raise ResultReadError(f"{case}: no time directory {time_value}")
+            t, tdir = match[0]
+        n = self.n_cells
+
+        def opt(name: str) -> Optional[np.ndarray]:
+            return read_internal_field(tdir / name, n) if (tdir / name).is_file() else None
+
+        alpha = opt("alpha")
+        return GasResults(
+            case_dir=case,
+            time=t,
+            times=tuple(x for x, _ in times),
+            mesh=self.mesh,
+            U=read_internal_field(tdir / "U", n),
+            p=read_internal_field(tdir / "p", n),
+            nu_eff=opt("nuEff"),
+            k=opt("k"),
+            epsilon=opt("epsilon"),
+            alpha=alpha if alpha is not None else np.ones(n),
+        )

@@ -1,0 +1,7 @@
+"""The report of a run: figures (matplotlib Agg), CSV tables and the HTML page.
+
+    figures   the seed's Figs. 3-12 with bootstrap bands, plus Q(t) and the packing
+    tables    CSV writers (the HDF5 store is orchestrator.stats.store)
+    html      report.html from templates/report/ (Jinja2, StrictUndefined)
+    cli       main(run_dir, window, bins, out) for ``sandstorm report``
+"""

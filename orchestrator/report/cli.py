@@ -1,0 +1,178 @@
+"""``sandstorm report RUN_DIR [--window T0 T1] [--bins N]``: statistics, figures, tables, page.
+
+Writes into ``<run_dir>/report/`` (or ``out``):
+
+    stats.h5            samples (one row per snapshot) and results, run.json attached as attributes
+    profiles_*.csv      every profile of every binning with its bootstrap bands
+    collision_levels*.csv, air_stress_faces.csv (coupled runs), series.csv
+    fig03.png ... fig12.png, series.png, packing.png
+    report.html         the page
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Optional, Sequence
+
+import h5py
+import numpy as np
+
+from .. import __version__
+from ..errors import ResultReadError, SandstormError
+from ..stats import Options, analyse, load_run, sample_run
+from ..stats.pipeline import grid_for
+from ..stats.store import STORE_FILE, flatten, write_results
+from .figures import make_figures, placeholder
+from .html import write_page
+from .tables import write_tables
+
+REPORT_DIR = "report"
+SHORT_FRACTION = 0.6  # the paper's (6.58 - 3) / (8.98 - 3)
+
+DEFINITIONS = (
+    "Height h = y - y_s above the bed surface y_s (negative inside the bed); y_s is where the window-averaged"
+    " solid fraction (bins one diameter tall) falls to half its bulk value (the criterion of orchestrator.bed,"
+    " applied to the window average, linearly interpolated).",
+    "A sample is one particle at one snapshot, binned by its centre. Bins: 10 and 100 (and --bins N) equal bins"
+    " over the domain height, and a fine grid of base bins (at most d/4 tall) from the bottom to 30 d above the surface.",
+    "Bin volume = L_x * dy * depth (depth = d_p in 2D). Concentration = particle volume per snapshot / bin volume.",
+    "<u'v'>, <u'^2>, <v'^2>: moments of the fluctuations about the bin's window mean; C = <u'v'>/sqrt(<u'^2><v'^2>).",
+    "R_xy = -rho_m <u'v'>, rho_m = particle mass per snapshot / bin volume. Positive R_xy carries x momentum downward.",
+    "Air shear stress = rho_f alpha_f (nu + nu_t) dU/dy on the gas mesh faces (row means), interpolated to bin centres.",
+    "Collision frequency = contacts per bin (by contact midpoint) per contact snapshot.",
+    "Generalized collision stress F_c(h) = sum f_x / (L_x * depth) over contacts whose two centres lie on opposite"
+    " sides of h, each less than d from h; f_x is the x force on the LOWER particle from the upper one, so F_c > 0"
+    " when contacts carry the wind's forward push downward. Every contact counts, resting-bed contacts included."
+    " In the stress balance F_c is averaged over each bin's height.",
+    "q(h) = sum m_p u_p / (snapshots * bin volume) (kg m^-2 s^-1); Q(t) = sum m_p u_p / (L_x * depth) over all"
+    " particles of a snapshot (kg m^-1 s^-1), bed creep included; fit q0 exp(-h/lambda) over bins above the surface.",
+    "Steady state: the later of the times after which the moving average of Q(t) and of the centre-of-mass height"
+    " stays within the fluctuation band of the last half of the run (mean +/- 3 sd of the moving average).",
+    "Uncertainty: non-overlapping block bootstrap over time, blocks longer than twice the integrated correlation"
+    " time of Q(t); every stored row (particles, contacts, gas) is resampled with the block of its time, so sums"
+    " of stresses carry joint uncertainty.",
+    "Stress balance: r(h) = air + R_xy + F_c - tau_top, tau_top = scene.gas.shear_stress_pa; max |r| and rms r over"
+    " the column (bin centres more than d above the bottom) and above the bed (h > 0).",
+    "Fig. 11 is the paper's 'three kinds of stress' figure (air, Reynolds, collision) with their sum and the imposed"
+    " stress added, i.e. the stress balance. Figs. 9 and 10 use the first 60 % of the window and the whole window"
+    " (the paper's 3-6.58 s and 3-8.98 s).",
+)
+
+
+def _short_window(res: dict) -> tuple[float, float]:
+    t0, t1 = res["window"]["t0_s"], res["window"]["t1_s"]
+    return t0, t0 + SHORT_FRACTION * (t1 - t0)
+
+
+def _balance_rows(res: dict) -> list[dict]:
+    rows = []
+    for name, b in res["binnings"].items():
+        for rname, v in b.get("balance", {}).items():
+            rows.append({"binning": b["label"], "range": rname, "bins": v["bins"],
+                         "max_abs": v["max_abs_pa"], "rms": v["rms_pa"]})
+    return rows
+
+
+def _parameters(record: dict) -> list[tuple[str, str]]:
+    flat = {}
+    for key in ("scene", "derived"):
+        if key in record:
+            flatten(key, record[key], flat)
+    out = []
+    for k, v in flat.items():
+        if isinstance(v, np.ndarray):
+            v = ", ".join(f"{x:g}" for x in v)
+        elif isinstance(v, float):
+            v = f"{v:.6g}"
+        out.append((k, str(v)))
+    return out
+
+
+def build_report(run_dir: Path, window: Optional[Sequence[float]] = None, bins: int = 100,
+                 out: Optional[Path] = None, replicates: int = 1000) -> dict:
+    run_dir = Path(run_dir)
+    run = load_run(run_dir)
+    out = Path(out) if out is not None else run_dir / REPORT_DIR
+    out.mkdir(parents=True, exist_ok=True)
+    opts = Options(bins=int(bins), replicates=int(replicates))
+    store = out / STORE_FILE
+    sample_run(run, store, grid_for(run, opts))
+    res = analyse(store, run, window, opts)
+    res["main_binning"] = f"bins{opts.bins}"
+    short_error = ""
+    try:
+        res_short = analyse(store, run, _short_window(res), opts, binnings=[], fine=True)
+    except ResultReadError as exc:
+        res_short, short_error = None, str(exc)
+    with h5py.File(store, "a") as h5:
+        write_results(h5, "results/main", res)
+        if res_short is not None:
+            write_results(h5, "results/short", res_short)
+    files = [STORE_FILE] + write_tables(res, out)
+    if res_short is not None:
+        files += write_tables(res_short, out, tag="_short")
+    figs = make_figures(res, res_short if res_short is not None else res, out)
+    if res_short is None:
+        placeholder(out / "fig09.png", "Fig. 9 generalized collision stress, short window", short_error)
+        figs = [f if f.number != "9" else type(f)(f.number, f.file, f.title, f.caption, True, short_error) for f in figs]
+    files += [f.file for f in figs] + ["report.html"]
+    context = {
+        "scene_name": run.scene.name,
+        "description": run.scene.description,
+        "run_dir": str(run_dir),
+        "version": __version__,
+        "window": res["window"],
+        "steady": res["steady"],
+        "blocks": res["blocks"],
+        "surface": res["surface"],
+        "Q_mean": res["Q_mean"],
+        "fit": res["fit"],
+        "balance": _balance_rows(res),
+        "imposed": res["gas"]["imposed_pa"],
+        "gas_reason": res["gas"].get("reason", ""),
+        "figures": figs,
+        "definitions": DEFINITIONS,
+        "files": files,
+        "parameters": _parameters(run.record),
+    }
+    write_page(out / "report.html", context)
+    return {"out": out, "result": res, "short": res_short, "figures": figs, "files": files}
+
+
+def main(run_dir, window=None, bins: int = 100, out=None) -> int:
+    """Entry point for ``sandstorm report``; returns the exit code."""
+    try:
+        rep = build_report(Path(run_dir), window, bins, out)
+    except SandstormError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except ValueError as exc:  # bad bin counts, window
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    res = rep["result"]
+    w = res["window"]
+    print(f"report: {rep['out'] / 'report.html'}")
+    print(f"window {w['t0_s']:.4g}-{w['t1_s']:.4g} s ({w['source']}), {w['snapshots']} snapshots,"
+          f" {res['blocks']['count']} bootstrap blocks")
+    print(f"bed surface {res['surface']['height_m'] * 1e3:.3f} mm")
+    for f in rep["figures"]:
+        tag = f" (placeholder: {f.reason})" if f.placeholder else ""
+        print(f"  {f.file}: Fig. {f.number} {f.title}{tag}")
+    return 0
+
+
+def _argv_main(argv: Optional[Sequence[str]] = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m orchestrator.report.cli", description=__doc__.splitlines()[0])
+    p.add_argument("run_dir")
+    p.add_argument("--window", nargs=2, type=float, metavar=("T0", "T1"))
+    p.add_argument("--bins", type=int, default=100)
+    p.add_argument("--out")
+    a = p.parse_args(argv)
+    return main(a.run_dir, tuple(a.window) if a.window else None, a.bins, a.out)
+
+
+if __name__ == "__main__":
+    sys.exit(_argv_main())

@@ -1,0 +1,110 @@
+"""Coupled runs against closed forms: real sandFoam with LIGGGHTS and with the reference DEM."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from orchestrator.coupling.coupler import run_coupled
+from orchestrator.coupling.drag import drag_coefficient, terminal_velocity_m_s
+from orchestrator.output.particles import iter_particles
+from orchestrator.scene import scene_from_dict
+
+D, RHO_P, RHO_F, MU = 3.3e-4, 2650.0, 1.2, 1.785e-5
+
+ONE_PARTICLE = {
+    "name": "one-particle",
+    "domain": {"dimension": "2d", "length_x_m": 0.01, "height_y_m": 3.0},
+    "particles": {"count": 1, "diameter_m": D, "density_kg_m3": RHO_P, "placement": "explicit",
+                  "explicit": [{"position_m": [0.005, 2.95, 0.0]}]},
+    # soft contacts: the particle never touches anything, the contact time only sets the DEM step bound
+    "contact": {"law": "hooke/stiffness", "kn_n_m": 0.5, "kt_n_m": 0.5, "gamman_kg_s": 0.0,
+                "gammat_kg_s": 0.0, "friction": 0.0},
+    "gravity": {"acceleration_m_s2": 9.81},
+    "walls": {"bottom": True},
+    "time": {"dem_dt_s": 1e-4, "duration_s": 1.2},
+    "output": {"particles_interval_s": 0.02},
+    "gas": {"turbulence": "laminar", "top_shear_stress_pa": 0.0,
+            "mesh": {"cells_x": 2, "cells_y": 12}},
+    "coupling": {"drag_law": "di-felice", "fluid_dt_s": 1e-3, "dem_steps_per_fluid_step": 10, "two_way": False},
+}
+
+
+def _velocities(run_dir):
+    return [(f.step, f.velocity_m_s[0].copy()) for f in iter_particles(run_dir)]
+
+
+@pytest.mark.parametrize("dem", ["liggghts", "reference"])
+def test_terminal_settling_velocity(dem, tmp_path):
+    scene = scene_from_dict(ONE_PARTICLE)
+    result = run_coupled(scene, tmp_path, dem)
+    v_end = _velocities(tmp_path)[-1][1]
+    # buoyancy is not modelled: the particle's full weight balances the drag
+    vt = terminal_velocity_m_s("di-felice", D, RHO_P + RHO_F, RHO_F, MU)
+    weight = RHO_P * np.pi * D**3 / 6 * 9.81
+    k = drag_coefficient("di-felice", np.array([[0.0, -v_end[1], 0.0]]), np.zeros((1, 3)), np.array([1.0]),
+                         D, RHO_F, MU)[0]
+    assert abs(v_end[0]) < 1e-12
+    assert -v_end[1] == pytest.approx(vt, rel=0.01)
+    assert k * -v_end[1] == pytest.approx(weight, rel=0.01)
+    assert result.fluid_steps == 1200
+
+
+@pytest.mark.parametrize("dem", ["liggghts", "reference"])
+def test_relaxation_in_still_air_follows_the_drag_law(dem, tmp_path):
+    """A particle thrown at 3 m/s in still air (no gravity) slows as m dv/dt = -K(v) v."""
+    data = copy.deepcopy(ONE_PARTICLE)
+    del data["gravity"]
+    data["particles"]["explicit"][0]["velocity_m_s"] = [3.0, 0.0, 0.0]
+    data["particles"]["explicit"][0]["position_m"] = [0.005, 1.5, 0.0]
+    data["time"]["duration_s"] = 0.6
+    scene = scene_from_dict(data)
+    run_coupled(scene, tmp_path, dem)
+    m = scene.particles.mass_kg
+
+    def rhs(_t, y):
+        k = drag_coefficient("di-felice", np.zeros((1, 3)), np.array([[y[0], 0, 0]]), np.array([1.0]), D, RHO_F, MU)
+        return [-k[0] * y[0] / m]
+
+    hist = _velocities(tmp_path)
+    t = np.array([s * scene.time.dem_dt_s for s, _ in hist])
+    v = np.array([u[0] for _, u in hist])
+    ref = solve_ivp(rhs, (0, t[-1]), [3.0], t_eval=t, rtol=1e-10, atol=1e-12).y[0]
+    assert v[-1] < 0.5 * v[0]  # it really slowed down
+    np.testing.assert_allclose(v, ref, rtol=0.01)
+
+
+def test_cloud_accelerates_still_gas_with_momentum_conserved(tmp_path):
+    """Two-way coupling: a cloud of fast particles drags the gas; what the particles lose the
+    gas receives, every step, to round-off."""
+    data = copy.deepcopy(ONE_PARTICLE)
+    del data["gravity"]
+    n = 40
+    xs = np.linspace(0.0005, 0.0095, 10)
+    ys = np.linspace(1.0, 1.3, 4)
+    data["particles"]["count"] = n
+    data["particles"]["explicit"] = [
+        {"position_m": [float(x), float(y), 0.0], "velocity_m_s": [5.0, 0.0, 0.0]} for y in ys for x in xs
+    ]
+    data["coupling"]["two_way"] = True
+    data["time"]["duration_s"] = 0.05
+    data["time"]["dem_dt_s"] = 1e-5
+    data["coupling"]["fluid_dt_s"] = 1e-4
+    data["output"]["particles_interval_s"] = 0.01
+    scene = scene_from_dict(data)
+    result = run_coupled(scene, tmp_path, "reference")
+    assert result.max_momentum_imbalance < 1e-12
+    frames = list(iter_particles(tmp_path))
+    p0 = frames[0].velocity_m_s[:, 0].sum() * scene.particles.mass_kg
+    p1 = frames[-1].velocity_m_s[:, 0].sum() * scene.particles.mass_kg
+    assert p1 < p0  # the particles lost momentum to the gas
+    from orchestrator.gas.solver import GasSolver
+
+    gas = GasSolver(scene).read_results(tmp_path)
+    vol = gas.mesh.volumes()
+    p_gas = RHO_F * float(np.sum(gas.alpha * vol * gas.U[:, 0]))
+    assert p_gas > 0
+    assert p_gas == pytest.approx(p0 - p1, rel=1e-3)
