@@ -95,4 +95,4 @@ def prepare_run_dir(out_dir: Path, force: bool = True) -> Path:
     if out_dir.exists() and not out_dir.is_dir():
         raise SandstormError(f"run directory {out_dir} exists and is not a directory")
     out_dir.mkdir(parents=True, exist_ok=True)
-    return out_dir
+    return out_dir.resolve()

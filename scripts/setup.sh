@@ -29,8 +29,13 @@ if [ ! -x "$VENV/bin/python" ] || [ "$(cat "$STAMP" 2>/dev/null)" != "$want" ]; 
   say "creating the Python environment in .venv"
   PY=${PYTHON:-python3}
   "$PY" -m venv "$VENV"
-  "$VENV/bin/python" -m pip install -q --upgrade pip
-  "$VENV/bin/python" -m pip install -q -e ".[test]"
+  PIPLOG="$VENV/pip-install.log"
+  if ! { "$VENV/bin/python" -m pip install -q --upgrade pip && "$VENV/bin/python" -m pip install -q -e ".[test]"; } \
+      > "$PIPLOG" 2>&1; then
+    say "pip install failed; last lines of $PIPLOG:"
+    tail -n 30 "$PIPLOG"
+    exit 1
+  fi
   echo "$want" > "$STAMP"
 fi
 

@@ -157,7 +157,8 @@ class GasSolver:
 
     @staticmethod
     def case_dir(run_dir: Path) -> Path:
-        return Path(run_dir) / CASE_DIR
+        """Absolute: OpenFOAM tools run with the case as working directory and as -case."""
+        return Path(run_dir).resolve() / CASE_DIR
 
     @property
     def log_file(self) -> Path:

@@ -17,15 +17,15 @@ D, RHO_P, RHO_F, MU = 3.3e-4, 2650.0, 1.2, 1.785e-5
 
 ONE_PARTICLE = {
     "name": "one-particle",
-    "domain": {"dimension": "2d", "length_x_m": 0.01, "height_y_m": 3.0},
+    "domain": {"dimension": "2d", "length_x_m": 0.01, "height_y_m": 1.5},
     "particles": {"count": 1, "diameter_m": D, "density_kg_m3": RHO_P, "placement": "explicit",
-                  "explicit": [{"position_m": [0.005, 2.95, 0.0]}]},
+                  "explicit": [{"position_m": [0.005, 1.45, 0.0]}]},
     # soft contacts: the particle never touches anything, the contact time only sets the DEM step bound
     "contact": {"law": "hooke/stiffness", "kn_n_m": 0.5, "kt_n_m": 0.5, "gamman_kg_s": 0.0,
                 "gammat_kg_s": 0.0, "friction": 0.0},
     "gravity": {"acceleration_m_s2": 9.81},
     "walls": {"bottom": True},
-    "time": {"dem_dt_s": 1e-4, "duration_s": 1.2},
+    "time": {"dem_dt_s": 1e-4, "duration_s": 0.6},
     "output": {"particles_interval_s": 0.02},
     "gas": {"turbulence": "laminar", "top_shear_stress_pa": 0.0,
             "mesh": {"cells_x": 2, "cells_y": 12}},
@@ -39,18 +39,21 @@ def _velocities(run_dir):
 
 @pytest.mark.parametrize("dem", ["liggghts", "reference"])
 def test_terminal_settling_velocity(dem, tmp_path):
-    scene = scene_from_dict(ONE_PARTICLE)
-    result = run_coupled(scene, tmp_path, dem)
-    v_end = _velocities(tmp_path)[-1][1]
+    """Thrown down at 0.9 v_t, the particle relaxes to v_t (the slip decays as exp(-7 t/s))."""
     # buoyancy is not modelled: the particle's full weight balances the drag
     vt = terminal_velocity_m_s("di-felice", D, RHO_P + RHO_F, RHO_F, MU)
+    data = copy.deepcopy(ONE_PARTICLE)
+    data["particles"]["explicit"][0]["velocity_m_s"] = [0.0, -0.9 * vt, 0.0]
+    scene = scene_from_dict(data)
+    result = run_coupled(scene, tmp_path, dem)
+    v_end = _velocities(tmp_path)[-1][1]
     weight = RHO_P * np.pi * D**3 / 6 * 9.81
     k = drag_coefficient("di-felice", np.array([[0.0, -v_end[1], 0.0]]), np.zeros((1, 3)), np.array([1.0]),
                          D, RHO_F, MU)[0]
     assert abs(v_end[0]) < 1e-12
     assert -v_end[1] == pytest.approx(vt, rel=0.01)
     assert k * -v_end[1] == pytest.approx(weight, rel=0.01)
-    assert result.fluid_steps == 1200
+    assert result.fluid_steps == 600
 
 
 @pytest.mark.parametrize("dem", ["liggghts", "reference"])
@@ -59,7 +62,8 @@ def test_relaxation_in_still_air_follows_the_drag_law(dem, tmp_path):
     data = copy.deepcopy(ONE_PARTICLE)
     del data["gravity"]
     data["particles"]["explicit"][0]["velocity_m_s"] = [3.0, 0.0, 0.0]
-    data["particles"]["explicit"][0]["position_m"] = [0.005, 1.5, 0.0]
+    data["domain"]["height_y_m"] = 0.1
+    data["particles"]["explicit"][0]["position_m"] = [0.005, 0.05, 0.0]
     data["time"]["duration_s"] = 0.6
     scene = scene_from_dict(data)
     run_coupled(scene, tmp_path, dem)
@@ -84,7 +88,7 @@ def test_cloud_accelerates_still_gas_with_momentum_conserved(tmp_path):
     del data["gravity"]
     n = 40
     xs = np.linspace(0.0005, 0.0095, 10)
-    ys = np.linspace(1.0, 1.3, 4)
+    ys = np.linspace(0.7, 1.0, 4)
     data["particles"]["count"] = n
     data["particles"]["explicit"] = [
         {"position_m": [float(x), float(y), 0.0], "velocity_m_s": [5.0, 0.0, 0.0]} for y in ys for x in xs
