@@ -5,7 +5,7 @@ setup:
 	@scripts/setup.sh
 
 run: setup
-	.venv/bin/sandstorm run cases/settling
+	.venv/bin/sandstorm run cases/quickstart
 
 test: setup
 	.venv/bin/python -m pytest -q
