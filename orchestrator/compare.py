@@ -321,8 +321,7 @@ def collision_closed_form(scene: Scene, v_impact: float) -> tuple[float, float]:
     return linear_restitution(c.kn_n_m, c.gamman_kg_s, m / 2), linear_contact_time_s(c.kn_n_m, c.gamman_kg_s, m / 2)
 
 
-def compare_collision(scene: Scene, frames: dict[str, list[ParticleFrame]], report: CompareReport,
-                      inertia_factor: float = 0.4) -> None:
+def compare_collision(scene: Scene, frames: dict[str, list[ParticleFrame]], report: CompareReport) -> None:
     meas = {k: measure_collision(v, scene) for k, v in frames.items()}
     L, R = meas["liggghts"], meas["reference"]
     v_in = R.impact_speed_m_s
@@ -335,8 +334,7 @@ def compare_collision(scene: Scene, frames: dict[str, list[ParticleFrame]], repo
     report.rows += _row("impact speed (normal)", L.impact_speed_m_s, R.impact_speed_m_s, None, 0.0, "m/s")
     if scene.contact.friction > 0 and np.linalg.norm(R.slip_at_impact_m_s) > 0:
         p = scene.particles
-        inertia = inertia_factor * p.mass_kg * p.radius_m**2
-        mu = scene.contact.friction
+        inertia = p.inertia_kg_m2
         slip = R.slip_at_impact_m_s
         shat = slip / np.linalg.norm(slip)
         axis_vec = np.cross(R.normal_at_impact, shat)

@@ -43,6 +43,11 @@ class BlockMesh:
     def y_centres(self) -> np.ndarray:
         return 0.5 * (self.y_edges[1:] + self.y_edges[:-1])
 
+    @property
+    def y_faces(self) -> np.ndarray:
+        """Heights of the interior y faces."""
+        return self.y_edges[1:-1]
+
     def centres(self) -> np.ndarray:
         """(n_cells, 3) cell centres in blockMesh order."""
         xc = 0.5 * (self.x_edges[1:] + self.x_edges[:-1])

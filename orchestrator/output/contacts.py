@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ResultReadError
-from .particles import POST_DIR
+from .particles import step_files
 
 _STEP_RE = re.compile(r"^contacts_(\d+)\.txt$")
 COLUMNS = 12
@@ -38,15 +38,8 @@ class ContactFrame:
 
 
 def contact_files(run_dir: Path) -> list[tuple[int, Path]]:
-    post = Path(run_dir) / POST_DIR
-    if not post.is_dir():
-        return []
-    found = []
-    for name in os.listdir(post):
-        m = _STEP_RE.match(name)
-        if m:
-            found.append((int(m.group(1)), post / name))
-    return sorted(found)
+    """(step, path) of every contact snapshot, in step order."""
+    return step_files(run_dir, _STEP_RE)
 
 
 def read_contacts(path: Path) -> ContactFrame:

@@ -43,17 +43,22 @@ class ParticleFrame:
         return int(self.id.size)
 
 
-def particle_files(run_dir: Path) -> list[tuple[int, Path]]:
-    """(step, path) of every particle snapshot, in step order."""
+def step_files(run_dir: Path, pattern: re.Pattern) -> list[tuple[int, Path]]:
+    """(step, path) of the files in post/ whose name matches ``pattern`` (step as group 1), by step."""
     post = Path(run_dir) / POST_DIR
     if not post.is_dir():
         return []
     found = []
     for name in os.listdir(post):
-        m = _STEP_RE.match(name)
+        m = pattern.match(name)
         if m:
             found.append((int(m.group(1)), post / name))
     return sorted(found)
+
+
+def particle_files(run_dir: Path) -> list[tuple[int, Path]]:
+    """(step, path) of every particle snapshot, in step order."""
+    return step_files(run_dir, _STEP_RE)
 
 
 def read_particles(path: Path, step: int | None = None) -> ParticleFrame:

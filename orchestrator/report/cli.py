@@ -12,7 +12,6 @@ Writes into ``<run_dir>/report/`` (or ``out``):
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 from typing import Optional, Sequence

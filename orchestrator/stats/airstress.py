@@ -28,59 +28,18 @@ import numpy as np
 
 from ..errors import ResultReadError
 from ..scene import Scene
-from .foam import read_field
+from ..gas.foamio import read_internal_field as read_field
+from ..gas.mesh import BlockMesh, block_mesh
 
 ALPHA_NAMES = ("alpha", "alpha.air", "voidfraction")
 C_MU = 0.09
 
 
-@dataclass(frozen=True)
-class GasGrid:
-    nx: int
-    ny: int
-    nz: int
-    y_edges: np.ndarray
-
-    @property
-    def n_cells(self) -> int:
-        return self.nx * self.ny * self.nz
-
-    @property
-    def y_centres(self) -> np.ndarray:
-        return 0.5 * (self.y_edges[1:] + self.y_edges[:-1])
-
-    @property
-    def y_faces(self) -> np.ndarray:
-        return self.y_edges[1:-1]
-
-    def rows(self, values: np.ndarray) -> np.ndarray:
-        """Mean over x and z of a per-cell array (cells x fastest, then y, then z)."""
-        v = np.asarray(values).reshape(self.nz, self.ny, self.nx)
-        return v.mean(axis=(0, 2))
-
-
-def gas_grid(scene: Scene) -> GasGrid:
-    """The cell rows of the scene's block mesh (orchestrator.gas.mesh when available)."""
+def gas_grid(scene: Scene) -> BlockMesh:
+    """The cell rows of the scene's block mesh."""
     if scene.gas is None:
         raise ValueError(f"scene {scene.name} has no [gas] section")
-    try:
-        from ..gas.mesh import block_mesh
-
-        bm = block_mesh(scene)
-        return GasGrid(bm.nx, bm.ny, bm.nz, np.asarray(bm.y_edges, dtype=float))
-    except ImportError:  # pragma: no cover - the gas package is part of the project
-        m = scene.gas.mesh
-        nz = 1 if scene.domain.dimension == "2d" else m.cells_z
-        return GasGrid(m.cells_x, m.cells_y, nz, _graded(scene.domain.height_y_m, m.cells_y, m.grading_y))
-
-
-def _graded(length: float, n: int, ratio: float) -> np.ndarray:
-    if n == 1 or abs(ratio - 1.0) < 1e-12:
-        return np.linspace(0.0, length, n + 1)
-    sizes = (ratio ** (1.0 / (n - 1))) ** np.arange(n)
-    edges = np.concatenate([[0.0], np.cumsum(sizes * length / sizes.sum())])
-    edges[-1] = length
-    return edges
+    return block_mesh(scene)
 
 
 @dataclass(frozen=True)
@@ -111,7 +70,7 @@ def effective_viscosity(tdir: Path, scene: Scene, n: int) -> tuple[np.ndarray, s
     raise ResultReadError(f"{tdir}: no nuEff, nut or k/epsilon field for a turbulent scene")
 
 
-def air_row(tdir: Path, time: float, scene: Scene, grid: GasGrid) -> AirRow:
+def air_row(tdir: Path, time: float, scene: Scene, grid: BlockMesh) -> AirRow:
     n = grid.n_cells
     U = read_field(Path(tdir) / "U", n)
     if U.ndim != 2:
@@ -122,10 +81,10 @@ def air_row(tdir: Path, time: float, scene: Scene, grid: GasGrid) -> AirRow:
         if (Path(tdir) / name).is_file():
             alpha, asrc = read_field(Path(tdir) / name, n), name
             break
-    u = grid.rows(U[:, 0])
-    g = grid.rows(alpha * nu_eff)
+    u = grid.by_rows(U[:, 0])
+    g = grid.by_rows(alpha * nu_eff)
     tau = face_stress(grid.y_centres, grid.y_faces, u, g, scene.gas.density_kg_m3)
-    return AirRow(float(time), u, grid.rows(alpha), grid.rows(nu_eff), tau, vsrc, asrc)
+    return AirRow(float(time), u, grid.by_rows(alpha), grid.by_rows(nu_eff), tau, vsrc, asrc)
 
 
 def face_stress(yc: np.ndarray, yf: np.ndarray, u_rows: np.ndarray, alpha_nu_rows: np.ndarray, rho_f: float) -> np.ndarray:

@@ -25,7 +25,7 @@ from ..output.contacts import read_contacts
 from ..output.particles import read_particles
 from . import balance as bal
 from .airstress import air_row, gas_grid
-from .bootstrap import Blocks, bands, make_blocks, replicate_weights
+from .bootstrap import bands, make_blocks, replicate_weights
 from .collisions import collision_level_sums, contact_counts
 from .grid import BaseGrid, Binning, base_grid, equal_binning, fine_binning
 from .reynolds import bulk_density, reynolds_stress
@@ -34,7 +34,7 @@ from .sampling import MOMENTS, K, snapshot_sums
 from .steady import detect_steady, integrated_correlation_time
 from .store import SampleWriter, iter_rows
 from .surface import find_surface
-from .transport import NO_FIT, fit_exponential, fit_mask, flux_profile
+from .transport import fit_exponential, fit_mask, flux_profile
 from .velocity import correlation_coefficient, fluctuation_moments, mean_velocity, number_density, solid_fraction
 
 PAPER_BINS = (10, 100)
@@ -325,7 +325,6 @@ def analyse(store_path: Path, run: RunData, window: Optional[Sequence[float]] = 
         point = binning_stats(a, point_w)
         reps: dict[str, list] = {k: [] for k in point}
         fits = []
-        summaries = []
         for w in chunks():
             st = binning_stats(a, w)
             for k, v in st.items():

@@ -16,7 +16,7 @@ from ..output.contacts import contact_files
 from ..output.particles import particle_files
 from ..rundir import GAS_CASE_DIR, RUN_JSON
 from ..scene import Scene, scene_from_dict
-from .foam import gas_time_dirs
+from ..gas.foamio import time_dirs
 
 
 @dataclass(frozen=True)
@@ -73,3 +73,9 @@ def load_run(run_dir: Path) -> RunData:
         gas_times = tuple(gas_time_dirs(run_dir / GAS_CASE_DIR))
         reason = "" if gas_times else f"no gas fields: {run_dir / GAS_CASE_DIR} has no time directory with U"
     return RunData(run_dir, record, scene, snaps, gas_times, reason)
+
+
+def gas_time_dirs(case_dir: Path) -> list[tuple[float, Path]]:
+    """(time, directory) of the case's time directories that hold a U field, by time."""
+    case_dir = Path(case_dir)
+    return [(t, p) for t, p in time_dirs(case_dir) if (p / "U").is_file()] if case_dir.is_dir() else []

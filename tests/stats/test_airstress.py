@@ -8,7 +8,7 @@ import pytest
 from orchestrator.scene import scene_from_dict
 from orchestrator.stats import Options, analyse, load_run, sample_run
 from orchestrator.stats.airstress import air_row, gas_grid
-from orchestrator.stats.foam import read_field, write_field
+from orchestrator.gas.foamio import read_internal_field as read_field, write_field
 from orchestrator.stats.pipeline import grid_for
 
 from .synth import frame, lattice_bed, scene_dict, write_run
