@@ -14,6 +14,9 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__,
                   pretty_exceptions_enable=False)
 
 
+INTERRUPTED = "interrupted: solver processes stopped, outputs written so far kept"
+
+
 def _fail(exc: SandstormError) -> None:
     typer.echo(f"error: {exc}", err=True)
     raise typer.Exit(exc.exit_code)
@@ -55,6 +58,9 @@ def run(
         summary = run_scene(scene, out, dem, show_progress=progress)
     except SandstormError as exc:
         _fail(exc)
+    except KeyboardInterrupt:
+        typer.echo(INTERRUPTED, err=True)
+        raise typer.Exit(130)
     for line in summary_lines(summary):
         typer.echo(line)
     typer.echo(f"run directory: {summary['run_dir']} (open particles.pvd in ParaView)")
@@ -144,11 +150,19 @@ def bench(
         _fail(exc)
 
 
+@app.command(context_settings={"allow_extra_args": True, "ignore_unknown_options": True})
+def stability(ctx: typer.Context) -> None:
+    """The hard-case suite: each case must stay stable or be refused up front (--help for options)."""
+    from .stability.suite import main as stability_main
+
+    raise typer.Exit(stability_main(list(ctx.args)))
+
+
 def main() -> None:
     try:
         app()
     except KeyboardInterrupt:
-        typer.echo("interrupted: solver processes stopped", err=True)
+        typer.echo(INTERRUPTED, err=True)
         sys.exit(130)
 
 

@@ -39,9 +39,12 @@ class Finding:
 
 
 def preflight(scene: Scene) -> list[Finding]:
+    from .watchdog import initial_overlap_findings
+
     out: list[Finding] = []
     out += _time_step(scene)
     out += _overlap(scene)
+    out += initial_overlap_findings(scene)
     out += _frozen_bed(scene)
     if scene.gas is not None:
         out += _fluid(scene)
@@ -138,7 +141,7 @@ def _fluid(scene: Scene) -> list[Finding]:
     dx_min = float(min(mesh.x_edges[1] - mesh.x_edges[0], (mesh.y_edges[1:] - mesh.y_edges[:-1]).min()))
     if scene.coupling is not None:
         dt_f = scene.coupling.fluid_dt_s
-        u_max = LOG_LAW_SPEED_FACTOR * gas.u_star_m_s
+        u_max = max(LOG_LAW_SPEED_FACTOR * gas.u_star_m_s, 1e-12)  # still air: no flow to bound
         cfl = u_max * dt_f / float(mesh.x_edges[1] - mesh.x_edges[0])
         msg = (
             f"fluid CFL ~ {cfl:.2f} (U ~ {u_max:.3g} m/s, dt_f = {dt_f:.3g} s, dx = {mesh.x_edges[1]:.3g} m);"

@@ -11,10 +11,20 @@ Per fluid step n (dt_f = dem_steps_per_fluid_step x dt_DEM):
 Both codes therefore see the same exchange whichever DEM is used. The live sand
 transport rate Q(t) = sum m_p u_p,x / (L_x depth) is shown in the progress line and
 written to ``transport.csv``.
+
+The watchdog (``orchestrator.watchdog``) checks every exchanged state: particle states
+(finite, count, box, speed bound), void fraction (bounded cells counted), drag forces
+(finite) and the gas state (finite, bounded U and k; the sandFoam log scanned for
+``FOAM FATAL`` and ``bounding``). On any failure, a dead solver or Ctrl-C the coupler
+writes ``transport.csv`` so far and ``failure.txt`` (step, time, message), asks the other
+solver to stop (each keeps what it wrote: VTK snapshots, the last OpenFOAM time), kills
+what does not stop within ``STOP_GRACE_S`` and re-raises. While the run is live,
+``pids.json`` in the run directory names the coupler, sandFoam and DEM process ids.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import time
@@ -27,10 +37,17 @@ import numpy as np
 from ..errors import SolverFailed
 from ..rundir import write_atomic
 from ..scene import Scene
+from ..watchdog import Watchdog, WatchdogReport
 from .exchange_step import momentum_imbalance, particle_force, prepare_exchange
 from .peers import make_peer
 
 TRANSPORT_FILE = "transport.csv"
+PIDS_FILE = "pids.json"
+"""While a coupled run is live: {"coupler": pid, "sandFoam": pid, "dem": pid or null, "dem_solver": name};
+removed when the run ends. Lets a user (or a test) find and signal each solver process."""
+FAILURE_FILE = "failure.txt"
+"""Written when a coupled run stops early: the fluid step, the time and the error message."""
+STOP_GRACE_S = 5.0
 MOMENTUM_TOLERANCE = 1e-9
 """Largest allowed |sum F_p + gas momentum gain| / sum |F_p| in a step (round-off is ~1e-15)."""
 
@@ -55,6 +72,7 @@ class CoupledResult:
     transport: np.ndarray  # (rows, 2) t, Q
     max_momentum_imbalance: float
     bounded_cells_max: int
+    watchdog: Optional[WatchdogReport] = None
 
 
 def transport_rate(scene: Scene, v: np.ndarray) -> float:
@@ -89,32 +107,43 @@ def run_coupled(
     gas.write_input(run_dir)
     peer = make_peer(dem, scene, run_dir)
     peer.write_input()
+    watch = Watchdog(scene, run_dir, mesh=mesh, gas_log=gas.log_file)
+    dt_f = c.fluid_dt_s
     rows: list[tuple[float, float]] = []
     worst = 0.0
     bounded_max = 0
+    n = 0
     try:
         state = gas.execute(run_dir, coupler_pid=os.getpid())
         ids, x, v = peer.start()
+        _write_pids(run_dir, gas, peer)
         timing.startup_s = time.perf_counter() - t_start
+        watch.check_particles(0, 0.0, ids, x, v, solver=_dem_label(peer), log_file=_dem_log(peer))
+        watch.check_gas(0, 0.0, state, log_file=gas.log_file)
         u = state.U
         rows.append((0.0, transport_rate(scene, v)))
         for n in range(1, n_fluid + 1):
+            t_n = n * dt_f
             t0 = time.perf_counter()
             feed = prepare_exchange(scene, mesh, volumes, x, v, u)
+            watch.check_void_fraction(n, t_n, feed.voids, c.alpha_min)
             bounded_max = max(bounded_max, feed.voids.bounded_cells)
             t1 = time.perf_counter()
             state = gas.step(feed.alpha, feed.ksl, feed.source)
+            watch.check_gas(n, t_n, state, log_file=gas.log_file)
             u = state.U
             t2 = time.perf_counter()
             force = particle_force(feed, u)
+            watch.check_forces(n, t_n, ids, force)
             if c.two_way:
                 imbalance = momentum_imbalance(feed, force, u, gas_cfg.density_kg_m3, volumes)
                 worst = max(worst, imbalance)
                 if imbalance > MOMENTUM_TOLERANCE:
-                    raise SolverFailed("coupler", f"momentum exchange unbalanced by {imbalance:.3g} at fluid step {n}",
-                                       run_dir=run_dir)
+                    raise SolverFailed("coupler", f"momentum exchange unbalanced by {imbalance:.3g} at fluid step {n}"
+                                       f" (t = {t_n:.6g} s)", run_dir=run_dir)
             t3 = time.perf_counter()
             x, v = peer.advance(n, force)
+            watch.check_particles(n, t_n, ids, x, v, solver=_dem_label(peer), log_file=_dem_log(peer))
             t4 = time.perf_counter()
             timing.prepare_s += (t1 - t0) + (t3 - t2)
             timing.gas_s += t2 - t1
@@ -122,16 +151,25 @@ def run_coupled(
             timing.fluid_steps = n
             if n % q_every == 0 or n == n_fluid:
                 q = transport_rate(scene, v)
-                rows.append((n * c.fluid_dt_s, q))
+                rows.append((t_n, q))
                 if live is not None:
                     live["Q"] = q
             if progress is not None:
                 progress(n * k, n_fluid * k)
         peer.stop()
         gas.stop()
+    except BaseException as exc:
+        # a failure, a dead solver or Ctrl-C: keep what was written readable and stop the
+        # other solver cleanly (its stop request, then a kill after a short grace)
+        _write_transport(run_dir, np.array(rows) if rows else np.zeros((0, 2)))
+        _write_failure(run_dir, exc, n, n * dt_f)
+        _stop_quietly(peer, gas)
+        raise
     finally:
         peer.close()
         gas.kill()
+        _remove_pids(run_dir)
+        watch_report = watch.report
     transport = np.array(rows)
     _write_transport(run_dir, transport)
     timing.extra = {"gas_exchange": _gas_timing(gas), "dem_exchange": dict(peer.timing)}
@@ -144,6 +182,7 @@ def run_coupled(
         transport=transport,
         max_momentum_imbalance=worst,
         bounded_cells_max=bounded_max,
+        watchdog=watch_report,
     )
 
 
@@ -156,6 +195,54 @@ def _write_transport(run_dir: Path, rows: np.ndarray) -> None:
     lines = ["time_s,transport_rate_kg_m_s"]
     lines += [f"{t:.9g},{q:.9g}" for t, q in rows]
     write_atomic(Path(run_dir) / TRANSPORT_FILE, "\n".join(lines) + "\n")
+
+
+def _dem_label(peer) -> str:
+    return "LIGGGHTS" if peer.name == "liggghts" else "reference DEM"
+
+
+def _dem_log(peer) -> Optional[Path]:
+    name = "log.liggghts" if peer.name == "liggghts" else "log.reference"
+    return Path(peer.run_dir) / name
+
+
+def _write_pids(run_dir: Path, gas, peer) -> None:
+    proc = getattr(peer, "proc", None)
+    rec = {
+        "coupler": os.getpid(),
+        "sandFoam": gas.proc.pid if gas.proc is not None else None,
+        "dem": proc.pid if proc is not None else None,
+        "dem_solver": peer.name,
+    }
+    write_atomic(Path(run_dir) / PIDS_FILE, json.dumps(rec) + "\n")
+
+
+def _remove_pids(run_dir: Path) -> None:
+    try:
+        (Path(run_dir) / PIDS_FILE).unlink()
+    except OSError:
+        pass
+
+
+def _write_failure(run_dir: Path, exc: BaseException, step: int, t: float) -> None:
+    what = "interrupted (Ctrl-C)" if isinstance(exc, KeyboardInterrupt) else f"{type(exc).__name__}: {exc}"
+    try:
+        write_atomic(Path(run_dir) / FAILURE_FILE, f"stopped at fluid step {step} (t = {t:.6g} s)\n{what}\n")
+    except OSError:
+        pass
+
+
+def _stop_quietly(peer, gas) -> None:
+    """Ask both solvers to stop (each writes its last output), killing whichever does not in time."""
+    try:
+        peer.stop(timeout_s=STOP_GRACE_S) if peer.name == "liggghts" else peer.stop()
+    except BaseException:
+        pass
+    try:
+        if gas.proc is not None and gas.proc.poll() is None:
+            gas.stop(timeout_s=STOP_GRACE_S)
+    except BaseException:
+        pass
 
 
 def q_label(live: dict) -> Callable[[], str]:

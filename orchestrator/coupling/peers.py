@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..dem.liggghts.deck import steps_every
-from ..errors import SolverFailed
+from ..errors import SolverFailed, last_lines
 from ..output.contacts import write_contacts
 from ..output.particles import POST_DIR, write_particles
 from ..process import ManagedProcess
@@ -78,8 +78,15 @@ class LiggghtsPeer:
         t1 = time.perf_counter()
         if outcome != "ready":
             rc = self.proc.poll() if self.proc else None
-            reason = (f"the LIGGGHTS worker exited (code {rc}) during fluid step {step}" if outcome == "dead"
-                      else f"no state for fluid step {step} within {self.timeout_s:g} s")
+            t = step * self.scene.coupling.fluid_dt_s
+            reason = (f"the LIGGGHTS worker (pid {self.proc.pid}) {_exit_text(rc)} during fluid step {step}"
+                      f" (t = {t:.6g} s)" if outcome == "dead"
+                      else f"no state for fluid step {step} (t = {t:.6g} s) within {self.timeout_s:g} s")
+            if self._log is not None:
+                self._log.flush()
+            worker_tail = last_lines(self.run_dir / WORKER_LOG, 6)
+            if worker_tail:
+                reason += "\n  last lines of " + WORKER_LOG + ":\n" + "\n".join("    " + ln for ln in worker_tail)
             raise SolverFailed("LIGGGHTS", reason, command=self.command, run_dir=self.run_dir,
                                log_file=self.run_dir / "log.liggghts")
         out = self.exchange.read_state(step, self.n)
@@ -94,14 +101,15 @@ class LiggghtsPeer:
         _, x, v, _ = self._receive(step)
         return x, v
 
-    def stop(self) -> None:
+    def stop(self, timeout_s: float = 30.0) -> None:
+        """Ask the worker to stop (stop file), wait up to ``timeout_s``, then end it for sure."""
         if self.proc is None:
             return
         if self.proc.poll() is None:
             (self.exchange.dir / ".stop.tmp").write_text("stop\n")
             os.replace(self.exchange.dir / ".stop.tmp", self.exchange.stop_file)
             try:
-                self.proc.wait(30)
+                self.proc.wait(timeout_s)
             except Exception:
                 pass
         self.close()
@@ -166,6 +174,7 @@ class ReferencePeer:
             self._outputs(e.step_count)
         if e.step_count < start + self.k:
             e.step(start + self.k - e.step_count)
+        e.check()
         return e.positions(), e.velocities()
 
     def stop(self) -> None:
@@ -175,6 +184,21 @@ class ReferencePeer:
         if getattr(self, "_log", None) is not None:
             self._log.close()
             self._log = None
+
+
+def _exit_text(rc) -> str:
+    """'exited with code 2' or 'was killed by signal 9 (SIGKILL)'."""
+    if rc is None:
+        return "stopped answering"
+    if rc < 0:
+        import signal
+
+        try:
+            name = signal.Signals(-rc).name
+        except ValueError:
+            name = "?"
+        return f"was killed by signal {-rc} ({name})"
+    return f"exited with code {rc}"
 
 
 def _output_boundaries(start: int, end: int, *everies: int) -> list[int]:

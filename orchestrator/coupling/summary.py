@@ -29,4 +29,5 @@ def coupled_summary(scene: Scene, r: CoupledResult) -> dict:
         "transport_file": "transport.csv",
         "q_samples": int(len(q)),
         "q_std_second_half_kg_m_s": float(np.std(q[late])),
+        "watchdog": r.watchdog.as_dict() if getattr(r, "watchdog", None) is not None else None,
     }

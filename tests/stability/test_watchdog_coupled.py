@@ -1,0 +1,97 @@
+"""The watchdog inside real coupled runs: it stops the run at the failing fluid step with a
+clear message, keeps the outputs readable and leaves no solver process behind."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import orchestrator.coupling.coupler as coupler
+import orchestrator.watchdog as watchdog
+from orchestrator.errors import SolverFailed
+from orchestrator.output.particles import iter_particles
+from orchestrator.scene import scene_from_dict
+
+from .scenes import bed
+from .test_process_robustness import processes_mentioning
+
+
+def _outputs_readable(run_dir, min_rows=2):
+    rows = np.loadtxt(run_dir / "transport.csv", delimiter=",", skiprows=1, ndmin=2)
+    assert rows.shape[0] >= min_rows and np.isfinite(rows).all()
+    frames = list(iter_particles(run_dir))
+    assert frames and all(f.count == 150 for f in frames)
+    assert not (run_dir / "pids.json").exists()
+    assert not processes_mentioning(str(run_dir))
+    return rows, frames
+
+
+@pytest.mark.parametrize("dem", ["liggghts", "reference"])
+def test_speed_bound_stops_the_run(dem, tmp_path, monkeypatch, liggghts_binary):
+    """With the bound lowered to 0.01 m/s, grains falling from rest cross it after ~1 ms (step ~51)."""
+    scene = scene_from_dict(bed())
+    v_char = 3 * 3.5
+    monkeypatch.setattr(watchdog, "SPEED_FACTOR", 0.01 / v_char)
+    with pytest.raises(SolverFailed) as info:
+        coupler.run_coupled(scene, tmp_path, dem)
+    msg = str(info.value)
+    label = "LIGGGHTS" if dem == "liggghts" else "reference DEM"
+    assert msg.startswith(f"{label} failed: fluid step ")
+    step = int(msg.split("fluid step ")[1].split()[0])
+    assert 40 <= step <= 60, msg
+    assert f"(t = {step * 2e-5:.6g} s)" in msg and "moves at" in msg and "above the bound 0.01 m/s" in msg
+    rows, frames = _outputs_readable(tmp_path)
+    assert (tmp_path / "failure.txt").read_text().startswith(f"stopped at fluid step {step} ")
+
+
+def test_nan_drag_force_stops_the_run(tmp_path, monkeypatch, liggghts_binary):
+    scene = scene_from_dict(bed())
+    real = coupler.particle_force
+    calls = {"n": 0}
+
+    def poisoned(feed, u):
+        calls["n"] += 1
+        f = real(feed, u)
+        if calls["n"] == 30:
+            f[17, 0] = np.nan
+        return f
+
+    monkeypatch.setattr(coupler, "particle_force", poisoned)
+    with pytest.raises(SolverFailed) as info:
+        coupler.run_coupled(scene, tmp_path, "liggghts")
+    msg = str(info.value)
+    assert msg.startswith("coupler failed: fluid step 30 (t = 0.0006 s): the drag force on particle 18 is not finite")
+    _outputs_readable(tmp_path)
+
+
+def test_diverged_gas_stops_the_run(tmp_path, monkeypatch, liggghts_binary):
+    from orchestrator.gas.solver import GasSolver
+
+    scene = scene_from_dict(bed())
+    real = GasSolver.step
+
+    def diverging(self, alpha, ksl, source=(0.0, 0.0, 0.0)):
+        st = real(self, alpha, ksl, source)
+        if st.step == 25:
+            st.U[20, 0] = np.inf
+        return st
+
+    monkeypatch.setattr(GasSolver, "step", diverging)
+    with pytest.raises(SolverFailed) as info:
+        coupler.run_coupled(scene, tmp_path, "liggghts")
+    msg = str(info.value)
+    assert msg.startswith("sandFoam failed: fluid step 25 (t = 0.0005 s): U is not finite in cell 20 (centre x =")
+    assert "diverged" in msg and "last lines of log.sandFoam" in msg
+    _outputs_readable(tmp_path)
+
+
+def test_clean_run_reports_watchdog_numbers(tmp_path):
+    data = bed(duration=0.001)
+    data["coupling"]["alpha_min"] = 0.6  # the lattice bed's cells (alpha ~ 0.53) hit the bound
+    scene = scene_from_dict(data)
+    r = coupler.run_coupled(scene, tmp_path, "reference")
+    w = r.watchdog
+    assert w.checks == r.fluid_steps + 1 == 51
+    assert w.bounded_cells_max == r.bounded_cells_max > 0
+    assert 0 < w.max_speed_m_s < 0.02 and w.max_gas_speed_m_s > 0
+    assert not (tmp_path / "failure.txt").exists() and not (tmp_path / "pids.json").exists()
