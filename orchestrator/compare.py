@@ -409,16 +409,30 @@ def compare_bounce(scene: Scene, frames: dict[str, list[ParticleFrame]], report:
 
 
 # --------------------------------------------------------------- settling
-def _contacts_profile(scene: Scene, run_dir: Path, edges: np.ndarray) -> Optional[np.ndarray]:
+STRIPS = 4
+"""x strips of the bed whose scatter estimates the per-height contact-count uncertainty."""
+
+
+def _contacts_profile(scene: Scene, run_dir: Path, edges: np.ndarray):
+    """Contacts per height bin of the last snapshot, and the variance of each bin's count.
+
+    A settled monodisperse bed is layered, so its counts scatter more than Poisson: the
+    variance is the larger of the Poisson one and the one the scatter between STRIPS
+    equal x strips implies for their sum (STRIPS x the strips' sample variance).
+    """
     from .output.contacts import contact_files
 
     files = contact_files(run_dir)
     if not files:
         return None
     c = read_contacts(files[-1][1])
-    mid = 0.5 * (c.position1_m[:, 1] + c.position2_m[:, 1])
-    counts, _ = np.histogram(mid, bins=edges)
-    return counts
+    mid_y = 0.5 * (c.position1_m[:, 1] + c.position2_m[:, 1])
+    counts, _ = np.histogram(mid_y, bins=edges)
+    strip = np.minimum((np.mod(c.position1_m[:, 0], scene.domain.length_x_m)
+                        / scene.domain.length_x_m * STRIPS).astype(int), STRIPS - 1)
+    per_strip = np.array([np.histogram(mid_y[strip == s], bins=edges)[0] for s in range(STRIPS)])
+    var = np.maximum(counts, STRIPS * per_strip.var(axis=0, ddof=1))
+    return counts, var
 
 
 def compare_settling(scene: Scene, run_dirs: dict[str, Path], report: CompareReport) -> None:
@@ -439,8 +453,8 @@ def compare_settling(scene: Scene, run_dirs: dict[str, Path], report: CompareRep
     report.rows.append(Row("packing fraction (slab volume)", bl.packing_fraction, br.packing_fraction, None,
                            diff, 3 * sig, "", f"3 sigma of the bulk-bin means, sigma = {sig:.2e}"))
     report.rows.append(Row("bed surface height", bl.surface_height_m, br.surface_height_m, None,
-                           abs(bl.surface_height_m - br.surface_height_m), d, "m",
-                           "tolerance one bin (one diameter), the profile's resolution"))
+                           abs(bl.surface_height_m - br.surface_height_m), 1.001 * d, "m",
+                           "at most one bin (one diameter) apart: the profile's resolution"))
     counts_l = last["liggghts"].count
     counts_r = last["reference"].count
     report.rows.append(Row("particles at the end", counts_l, counts_r, scene.particles.count,
@@ -448,19 +462,24 @@ def compare_settling(scene: Scene, run_dirs: dict[str, Path], report: CompareRep
     if scene.output.contacts:
         top = max(bl.surface_height_m, br.surface_height_m) + 2 * d
         edges = np.arange(0.0, top + d, d)
-        cl = _contacts_profile(scene, run_dirs["liggghts"], edges)
-        cr = _contacts_profile(scene, run_dirs["reference"], edges)
-        if cl is not None and cr is not None:
+        pl = _contacts_profile(scene, run_dirs["liggghts"], edges)
+        pr = _contacts_profile(scene, run_dirs["reference"], edges)
+        if pl is not None and pr is not None:
+            (cl, vl), (cr, vr) = pl, pr
             tot_l, tot_r = int(cl.sum()), int(cr.sum())
-            s_tot = math.sqrt(tot_l + tot_r)
+            s_tot = math.sqrt(vl.sum() + vr.sum())
             report.rows.append(Row("contacts (total, last snapshot)", tot_l, tot_r, None, abs(tot_l - tot_r),
-                                   3 * s_tot, "", "3 sigma, Poisson"))
-            z = np.abs(cl - cr) / np.sqrt(np.maximum(cl + cr, 1))
-            chi2 = float(np.sum((cl - cr) ** 2 / np.maximum(cl + cr, 1)))
+                                   3 * s_tot, "", "3 sigma (per-bin variances summed)"))
+            var = np.maximum(vl + vr, 1.0)
+            z = np.abs(cl - cr) / np.sqrt(var)
+            chi2 = float(np.sum((cl - cr) ** 2 / var))
+            chi2_poisson = float(np.sum((cl - cr) ** 2 / np.maximum(cl + cr, 1)))
             dof = int(np.count_nonzero(cl + cr))
             report.rows.append(Row("contacts per height: chi2 / dof", None, None, None, chi2 / max(dof, 1),
                                    1.0 + 3.0 * math.sqrt(2.0 / max(dof, 1)), "",
-                                   f"{dof} bins of one diameter; worst bin {z.max():.2f} sigma"))
+                                   f"{dof} bins of one diameter, variance from {STRIPS} x strips or Poisson,"
+                                   f" whichever is larger; worst bin {z.max():.2f} sigma;"
+                                   f" Poisson alone: chi2/dof {chi2_poisson / max(dof, 1):.2f}"))
 
 
 # ------------------------------------------------------------------- main
