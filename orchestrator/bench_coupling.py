@@ -82,17 +82,22 @@ def coupled_loop(scene: Scene, work: Path, steps: int, dem: str = "liggghts") ->
     return {"loop_s": t.prepare_s + t.gas_s + t.dem_s, "prepare_s": t.prepare_s, "gas_s": t.gas_s, "dem_s": t.dem_s}
 
 
-def bench(scene: Scene, steps: int) -> dict:
+def bench(scene: Scene, steps: int) -> list[dict]:
+    """One row per coupling schedule, against the same DEM-alone and gas-alone times."""
     k = scene.coupling.dem_steps_per_fluid_step
+    rows = []
     with tempfile.TemporaryDirectory(prefix="sandstorm-bench-") as tmp:
         work = Path(tmp)
-        coupled = coupled_loop(scene, work, steps)
         dem = dem_alone_per_step(scene, work, steps * k) * steps * k
         gas = gas_alone_per_step(scene, work, steps) * steps
-    overhead = (coupled["loop_s"] - dem - gas) / (dem + gas)
-    return {"scene": scene.name, "particles": scene.particles.count, "fluid_steps": steps,
-            "coupled_s": coupled["loop_s"], "dem_alone_s": dem, "gas_alone_s": gas, "overhead": overhead,
-            "coupler_own_s": coupled["prepare_s"], "coupled_gas_s": coupled["gas_s"], "coupled_dem_s": coupled["dem_s"]}
+        for schedule in ("sequential", "concurrent"):
+            sc = _with(scene, coupling={"schedule": schedule})
+            coupled = coupled_loop(sc, work / schedule, steps)
+            rows.append({"scene": scene.name, "schedule": schedule, "particles": scene.particles.count,
+                         "fluid_steps": steps, "coupled_s": coupled["loop_s"], "dem_alone_s": dem,
+                         "gas_alone_s": gas, "overhead": (coupled["loop_s"] - dem - gas) / (dem + gas),
+                         "coupler_own_s": coupled["prepare_s"]})
+    return rows
 
 
 def main(argv=None) -> int:
@@ -106,16 +111,18 @@ def main(argv=None) -> int:
     rows = []
     for sc in scenes:
         t0 = time.perf_counter()
-        rows.append(bench(sc, args.steps))
+        rows.extend(bench(sc, args.steps))
         print(f"[bench] {sc.name}: measured in {time.perf_counter() - t0:.0f} s", flush=True)
     print()
-    print(f"{'scene':18s} {'N':>6s} {'steps':>6s} {'coupled s':>10s} {'DEM alone':>10s} {'gas alone':>10s}"
-          f" {'overhead':>9s} {'coupler own':>12s}")
+    print(f"{'scene':18s} {'schedule':11s} {'N':>6s} {'steps':>6s} {'coupled s':>10s} {'DEM alone':>10s}"
+          f" {'gas alone':>10s} {'overhead':>9s} {'coupler own':>12s}")
     for r in rows:
-        print(f"{r['scene']:18s} {r['particles']:6d} {r['fluid_steps']:6d} {r['coupled_s']:10.2f}"
+        print(f"{r['scene']:18s} {r['schedule']:11s} {r['particles']:6d} {r['fluid_steps']:6d} {r['coupled_s']:10.2f}"
               f" {r['dem_alone_s']:10.2f} {r['gas_alone_s']:10.2f} {100 * r['overhead']:8.1f}%"
               f" {r['coupler_own_s']:11.2f}s")
     print("\noverhead = (coupled - DEM alone - gas alone) / (DEM alone + gas alone); target <= 10%")
+    print("sequential: gas step, then DEM (exchange balanced every step); concurrent: both at once on two"
+          " cores, the DEM one gas step behind (balanced over the run)")
     return 0
 
 

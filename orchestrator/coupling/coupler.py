@@ -38,7 +38,7 @@ from ..errors import SolverFailed
 from ..rundir import write_atomic
 from ..scene import Scene
 from ..watchdog import Watchdog, WatchdogReport
-from .exchange_step import momentum_imbalance, particle_force, prepare_exchange
+from .exchange_step import lag_carry, momentum_imbalance, particle_force, prepare_exchange
 from .peers import make_peer
 
 TRANSPORT_FILE = "transport.csv"
@@ -122,29 +122,47 @@ def run_coupled(
         watch.check_gas(0, 0.0, state, log_file=gas.log_file)
         u = state.U
         rows.append((0.0, transport_rate(scene, v)))
+        concurrent = c.schedule == "concurrent"
+        carry = np.zeros((mesh.n_cells, 3))
         for n in range(1, n_fluid + 1):
             t_n = n * dt_f
             t0 = time.perf_counter()
-            feed = prepare_exchange(scene, mesh, volumes, x, v, u)
+            feed = prepare_exchange(scene, mesh, volumes, x, v, u, carry if concurrent else None)
             watch.check_void_fraction(n, t_n, feed.voids, c.alpha_min)
             bounded_max = max(bounded_max, feed.voids.bounded_cells)
-            t1 = time.perf_counter()
-            state = gas.step(feed.alpha, feed.ksl, feed.source)
-            watch.check_gas(n, t_n, state, log_file=gas.log_file)
-            u = state.U
-            t2 = time.perf_counter()
-            force = particle_force(feed, u)
-            watch.check_forces(n, t_n, ids, force)
-            if c.two_way:
-                imbalance = momentum_imbalance(feed, force, u, gas_cfg.density_kg_m3, volumes)
-                worst = max(worst, imbalance)
-                if imbalance > MOMENTUM_TOLERANCE:
-                    raise SolverFailed("coupler", f"momentum exchange unbalanced by {imbalance:.3g} at fluid step {n}"
-                                       f" (t = {t_n:.6g} s)", run_dir=run_dir)
-            t3 = time.perf_counter()
-            x, v = peer.advance(n, force)
+            if concurrent:
+                # both solvers advance at once; the particles feel the previous gas velocity
+                force = particle_force(feed, u)
+                watch.check_forces(n, t_n, ids, force)
+                t1 = time.perf_counter()
+                gas.send(n, feed.alpha, feed.ksl, feed.source)
+                peer.send(n, force)
+                state = gas.receive(n)
+                t2 = t3 = time.perf_counter()
+                x, v = peer.receive(n)
+                t4 = time.perf_counter()
+                watch.check_gas(n, t_n, state, log_file=gas.log_file)
+                u = state.U
+                if c.two_way:
+                    carry = lag_carry(feed, force, u, gas_cfg.density_kg_m3, volumes, carry)
+            else:
+                t1 = time.perf_counter()
+                state = gas.step(feed.alpha, feed.ksl, feed.source)
+                watch.check_gas(n, t_n, state, log_file=gas.log_file)
+                u = state.U
+                t2 = time.perf_counter()
+                force = particle_force(feed, u)
+                watch.check_forces(n, t_n, ids, force)
+                if c.two_way:
+                    imbalance = momentum_imbalance(feed, force, u, gas_cfg.density_kg_m3, volumes)
+                    worst = max(worst, imbalance)
+                    if imbalance > MOMENTUM_TOLERANCE:
+                        raise SolverFailed("coupler", f"momentum exchange unbalanced by {imbalance:.3g} at fluid"
+                                           f" step {n} (t = {t_n:.6g} s)", run_dir=run_dir)
+                t3 = time.perf_counter()
+                x, v = peer.advance(n, force)
+                t4 = time.perf_counter()
             watch.check_particles(n, t_n, ids, x, v, solver=_dem_label(peer), log_file=_dem_log(peer))
-            t4 = time.perf_counter()
             timing.prepare_s += (t1 - t0) + (t3 - t2)
             timing.gas_s += t2 - t1
             timing.dem_s += t4 - t3

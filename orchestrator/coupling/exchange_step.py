@@ -43,8 +43,12 @@ class GasFeed:
     voids: VoidFraction
 
 
-def prepare_exchange(scene, mesh, volumes, x, v, u_cells) -> GasFeed:
-    """Void fraction, drag coefficients and the gas's implicit/explicit drag terms."""
+def prepare_exchange(scene, mesh, volumes, x, v, u_cells, carry=None) -> GasFeed:
+    """Void fraction, drag coefficients and the gas's implicit/explicit drag terms.
+
+    ``carry`` (cells, 3; m/s2) is added to the explicit source: the concurrent schedule's
+    momentum owed to the gas from the previous step (:func:`lag_carry`).
+    """
     c = scene.coupling
     gas = scene.gas
     p = scene.particles
@@ -66,11 +70,30 @@ def prepare_exchange(scene, mesh, volumes, x, v, u_cells) -> GasFeed:
             [np.bincount(cells, weights=k_eff * w[:, i], minlength=n_cells) * scale for i in range(3)]
         )
         alpha = vf.alpha
+        if carry is not None:
+            source = source + carry
     else:
         ksl = np.zeros(n_cells)
         source = np.zeros((n_cells, 3))
         alpha = np.ones(n_cells)
     return GasFeed(alpha, ksl, source, k_eff, cells, w, vf)
+
+
+def lag_carry(feed: GasFeed, force: np.ndarray, u_cells_new: np.ndarray, rho_f: float, volumes,
+              carry_in: np.ndarray) -> np.ndarray:
+    """Source (cells, 3; m/s2) that returns to the gas, next step, what this step left unbalanced.
+
+    In the concurrent schedule the particles' force uses the gas velocity of the previous
+    step while the gas's implicit sink uses the new one. The difference of this step (the
+    gas's gain without the carry it received, plus the particles' gain) is handed back one
+    step later, so over a run the exchange is balanced but for the last step's difference.
+    """
+    n_cells = volumes.shape[0]
+    on_particles = np.column_stack(
+        [np.bincount(feed.cells, weights=force[:, i], minlength=n_cells) for i in range(3)]
+    )
+    gas_gain = rho_f * volumes[:, None] * (feed.source - carry_in - feed.ksl[:, None] * u_cells_new)
+    return -(on_particles + gas_gain) / (rho_f * volumes[:, None])
 
 
 def particle_force(feed: GasFeed, u_cells_new: np.ndarray) -> np.ndarray:

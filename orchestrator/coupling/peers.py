@@ -94,12 +94,19 @@ class LiggghtsPeer:
         self.timing["read_s"] += time.perf_counter() - t1
         return out
 
-    def advance(self, step: int, force: np.ndarray):
+    def send(self, step: int, force: np.ndarray) -> None:
+        """Hand the forces of fluid step ``step`` to the worker, which starts advancing at once."""
         t0 = time.perf_counter()
         self.exchange.write_forces(step, force, time=step * self.scene.coupling.fluid_dt_s)
         self.timing["write_s"] += time.perf_counter() - t0
+
+    def receive(self, step: int):
         _, x, v, _ = self._receive(step)
         return x, v
+
+    def advance(self, step: int, force: np.ndarray):
+        self.send(step, force)
+        return self.receive(step)
 
     def stop(self, timeout_s: float = 30.0) -> None:
         """Ask the worker to stop (stop file), wait up to ``timeout_s``, then end it for sure."""
@@ -164,6 +171,15 @@ class ReferencePeer:
             write_particles(post / f"particles_{step}.vtp", e.particle_frame())
             if self.scene.output.contacts:
                 write_contacts(post / f"contacts_{step}.txt", e.contact_frame(), self.solver._box())
+
+    def send(self, step: int, force: np.ndarray) -> None:
+        """Keep the forces; this DEM runs in the coupler's process, so it advances in receive()."""
+        self._pending = (step, force)
+
+    def receive(self, step: int):
+        sent, force = self._pending
+        assert sent == step, f"forces of fluid step {sent} held, step {step} asked for"
+        return self.advance(step, force)
 
     def advance(self, step: int, force: np.ndarray):
         e = self.engine

@@ -217,6 +217,12 @@ class Coupling(_Frozen):
     fluid_dt_s: Positive
     dem_steps_per_fluid_step: Annotated[int, Field(ge=1, le=100_000)] = 10
     two_way: bool = True
+    schedule: Literal["sequential", "concurrent"] = Field(
+        "sequential",
+        description="sequential: gas step, then the DEM with the new gas velocity (momentum balanced every"
+        " step); concurrent: both advance at once, the DEM with the previous step's gas velocity and the"
+        " gas receiving the lag's momentum difference one step later (balanced over the run)",
+    )
     alpha_min: Annotated[float, Field(gt=0, lt=1)] = 0.3
 
 

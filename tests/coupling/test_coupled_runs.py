@@ -81,9 +81,11 @@ def test_relaxation_in_still_air_follows_the_drag_law(dem, tmp_path):
     np.testing.assert_allclose(v, ref, rtol=0.01)
 
 
-def test_cloud_accelerates_still_gas_with_momentum_conserved(tmp_path):
+@pytest.mark.parametrize("schedule", ["sequential", "concurrent"])
+def test_cloud_accelerates_still_gas_with_momentum_conserved(schedule, tmp_path):
     """Two-way coupling: a cloud of fast particles drags the gas; what the particles lose the
-    gas receives, every step, to round-off."""
+    gas receives: every step to round-off (sequential), over the run but for the last step's
+    one-step lag (concurrent)."""
     data = copy.deepcopy(ONE_PARTICLE)
     del data["gravity"]
     n = 40
@@ -98,6 +100,7 @@ def test_cloud_accelerates_still_gas_with_momentum_conserved(tmp_path):
     data["time"]["dem_dt_s"] = 1e-5
     data["coupling"]["fluid_dt_s"] = 1e-4
     data["output"]["particles_interval_s"] = 0.01
+    data["coupling"]["schedule"] = schedule
     scene = scene_from_dict(data)
     result = run_coupled(scene, tmp_path, "reference")
     assert result.max_momentum_imbalance < 1e-12
