@@ -24,7 +24,6 @@ import re
 import shutil
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +31,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from orchestrator.gas import GasSolver, OpenFOAMProfile, SolverControls, case_options  # noqa: E402
+from orchestrator.gas import GasSolver, OpenFOAMProfile, case_options  # noqa: E402
 from orchestrator.gas.mesh import block_mesh  # noqa: E402
 from orchestrator.scene import scene_from_dict  # noqa: E402
 
