@@ -38,6 +38,15 @@ class Finding:
         return f"{self.level}: [{self.code}] {self.message}"
 
 
+def _grade(code: str, value: float, warn: float, error: float, message: str) -> list[Finding]:
+    """An error above ``error``, a warning above ``warn``, else nothing."""
+    if value > error:
+        return [Finding("error", code, message)]
+    if value > warn:
+        return [Finding("warning", code, message)]
+    return []
+
+
 def preflight(scene: Scene) -> list[Finding]:
     from .watchdog import initial_overlap_findings
 
@@ -69,10 +78,7 @@ def _time_step(scene: Scene) -> list[Finding]:
         f"time.dem_dt_s = {dt:.3g} s is t_c/{1 / ratio:.1f} of the contact time t_c = {tc:.3g} s"
         f" ({scene.contact.law}); suggested dem_dt_s <= {tc * DT_WARN_FRACTION:.3g} s (t_c/10)"
     )
-    if ratio > DT_ERROR_FRACTION:
-        found.append(Finding("error", "dt-contact", msg))
-    elif ratio > DT_WARN_FRACTION:
-        found.append(Finding("warning", "dt-contact", msg))
+    found += _grade("dt-contact", ratio, DT_WARN_FRACTION, DT_ERROR_FRACTION, msg)
     if isinstance(scene.contact, HertzContact):
         tr = nums["rayleigh_time_s"]
         r = dt / tr
@@ -80,10 +86,7 @@ def _time_step(scene: Scene) -> list[Finding]:
             f"time.dem_dt_s = {dt:.3g} s is {r:.2f} of the Rayleigh time {tr:.3g} s;"
             f" suggested dem_dt_s <= {RAYLEIGH_WARN_FRACTION * tr:.3g} s"
         )
-        if r > RAYLEIGH_ERROR_FRACTION:
-            found.append(Finding("error", "dt-rayleigh", msg))
-        elif r > RAYLEIGH_WARN_FRACTION:
-            found.append(Finding("warning", "dt-rayleigh", msg))
+        found += _grade("dt-rayleigh", r, RAYLEIGH_WARN_FRACTION, RAYLEIGH_ERROR_FRACTION, msg)
     return found
 
 
@@ -105,11 +108,7 @@ def _overlap(scene: Scene) -> list[Finding]:
         f"an impact at {v:.3g} m/s (the largest speed this scene can reach) overlaps"
         f" {frac:.2f} d = {delta:.3g} m; suggested {fix} for overlaps below {OVERLAP_WARN} d"
     )
-    if frac > OVERLAP_ERROR:
-        return [Finding("error", "overlap", msg)]
-    if frac > OVERLAP_WARN:
-        return [Finding("warning", "overlap", msg)]
-    return []
+    return _grade("overlap", frac, OVERLAP_WARN, OVERLAP_ERROR, msg)
 
 
 def _frozen_bed(scene: Scene) -> list[Finding]:
@@ -147,10 +146,7 @@ def _fluid(scene: Scene) -> list[Finding]:
             f"fluid CFL ~ {cfl:.2f} (U ~ {u_max:.3g} m/s, dt_f = {dt_f:.3g} s, dx = {mesh.x_edges[1]:.3g} m);"
             f" suggested fluid_dt_s <= {CFL_WARN * mesh.x_edges[1] / u_max:.3g} s"
         )
-        if cfl > CFL_ERROR:
-            found.append(Finding("error", "cfl", msg))
-        elif cfl > CFL_WARN:
-            found.append(Finding("warning", "cfl", msg))
+        found += _grade("cfl", cfl, CFL_WARN, CFL_ERROR, msg)
         tau_p = scene.particles.density_kg_m3 * d * d / (18.0 * gas.viscosity_pa_s)
         if scene.time.dem_dt_s > tau_p:
             found.append(Finding(
