@@ -59,8 +59,9 @@ def _short_bounce(duration=0.06) -> Scene:
     return Scene.model_validate(data)
 
 
-def test_bounce_agrees_with_liggghts_2d_disk_inertia(liggghts_binary, tmp_path):
-    """With LIGGGHTS' 2D inertia (0.5 m R^2) the reference reproduces LIGGGHTS' bounce exactly."""
+def test_bounce_trajectory_agrees_exactly(liggghts_binary, tmp_path):
+    """Both use the sphere's inertia in 2D (the deck is one sphere layer in a 3D box): the whole
+    bounce, spin included, agrees to round-off."""
     scene = _short_bounce()
     lig, ref = _both(scene, tmp_path)
     _assert_same_trajectories(lig, ref, scene.particles.diameter_m)

@@ -36,7 +36,8 @@ class ReferenceEngine:
     """Soft-sphere DEM state advanced with :meth:`step`.
 
     ``inertia_factor`` sets I = factor m R^2 (0.4: the sphere of the physics reference;
-    0.5 reproduces LIGGGHTS ``dimension 2``, whose ``nve/sphere`` integrates disks).
+    0.5 would reproduce LIGGGHTS' ``dimension 2``, whose ``nve/sphere`` integrates disks; the
+    project's 2D decks avoid it by a single sphere layer in a 3D box).
     """
 
     def __init__(self, scene: Scene, state: Optional[InitialState] = None, inertia_factor: float = SPHERE_INERTIA_FACTOR):
