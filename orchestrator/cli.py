@@ -130,7 +130,8 @@ def report(
 @app.command()
 def bench(
     what: str = typer.Argument("dem", help="dem: reference vs LIGGGHTS per particle-step;"
-                               " coupling: coupled run vs DEM alone and gas alone"),
+                               " coupling: coupled run vs DEM alone and gas alone;"
+                               " effects: the quickstart with each optional effect switched"),
     seed_size: bool = typer.Option(False, "--seed-size", help="coupling: also an 11,000-particle seed bed"),
 ) -> None:
     """Benchmarks that print ratios measured in one run."""
@@ -143,8 +144,12 @@ def bench(
             from .bench_coupling import main as bench_main
 
             bench_main(["--seed-size"] if seed_size else [])
+        elif what == "effects":
+            from .bench_effects import main as bench_main
+
+            bench_main([])
         else:
-            typer.echo(f"error: bench {what!r} unknown; allowed: dem, coupling", err=True)
+            typer.echo(f"error: bench {what!r} unknown; allowed: dem, coupling, effects", err=True)
             raise typer.Exit(2)
     except SandstormError as exc:
         _fail(exc)
