@@ -164,3 +164,18 @@ def test_strict_undefined_catches_missing_variables():
 
     with pytest.raises(jinja2.UndefinedError):
         render("liggghts", "gravity.j2")
+
+
+def test_seed_case_is_the_papers():
+    """cases/seed-2010 renders with the paper's numbers (PHYSICS.md section 1) and passes pre-flight."""
+    from orchestrator.preflight import preflight
+
+    scene = scene_from_dict(case_dict("seed-2010"))
+    d = json.loads(render_run_files(scene)["run.json"])["derived"]
+    assert d["particle_mass_kg"] == pytest.approx(4.99e-8, rel=1e-3)
+    assert d["restitution_pair"] == pytest.approx(0.59, abs=0.005)
+    assert d["restitution_wall"] == pytest.approx(0.69, abs=0.005)
+    assert d["contact_time_pair_s"] == pytest.approx(1.3e-5, rel=0.02)
+    assert d["fluid_steps"] == 450_000 and d["steps"] == 4_500_000
+    assert d["friction_velocity_m_s"] == pytest.approx(3.5, rel=1e-3)
+    assert not [f for f in preflight(scene) if f.level == "error"]
