@@ -61,7 +61,10 @@ def run_scene(
                          extra=q_label(live)) as progress:
             coupled = run_coupled(scene, run_dir, dem, progress=progress, live=live)
         wall = coupled.wall_time_s
+        from .gas.solver import GasSolver
+
         (run_dir / "gas" / "gas.foam").touch()  # ParaView's handle on the OpenFOAM case
+        GasSolver(scene).export_vtk(run_dir)
     else:
         with RunProgress(f"{scene.name} ({dem})", scene.time.dem_dt_s, enabled=show_progress) as progress:
             wall = solver.execute(run_dir, progress=progress)

@@ -328,6 +328,13 @@ class GasSolver:
     def __exit__(self, *exc) -> None:
         self.kill()
 
+    def export_vtk(self, run_dir: Path) -> Path:
+        """foamToVTK over every time directory (log.foamToVTK): VTK/gas.vtm.series is the
+        gas's time series for ParaView. Returns the VTK directory."""
+        self.case = self.case_dir(run_dir)
+        self.run_tool("foamToVTK", [])
+        return self.case / "VTK"
+
     # ------------------------------------------------------------------
     def read_mesh(self) -> Record:
         """Cell centres and volumes as sandFoam wrote them (coupled mode)."""

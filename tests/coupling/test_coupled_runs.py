@@ -115,3 +115,32 @@ def test_cloud_accelerates_still_gas_with_momentum_conserved(schedule, tmp_path)
     p_gas = RHO_F * float(np.sum(gas.alpha * vol * gas.U[:, 0]))
     assert p_gas > 0
     assert p_gas == pytest.approx(p0 - p1, rel=1e-3)
+
+
+def test_run_scene_writes_the_coupled_outputs(liggghts_binary, tmp_path):
+    """`sandstorm run` on a coupled scene: particle and gas time series, Q(t), summary."""
+    import json
+
+    from orchestrator.run import run_scene
+
+    from ..test_liggghts_runs import _to_toml
+
+    data = copy.deepcopy(ONE_PARTICLE)
+    data["domain"]["height_y_m"] = 0.1
+    data["particles"]["explicit"][0]["position_m"] = [0.005, 0.05, 0.0]
+    # seed contacts and time steps: `sandstorm run` applies the pre-flight checks
+    data["contact"].update(kn_n_m=1500.0, kt_n_m=1500.0, gamman_kg_s=0.002, gammat_kg_s=0.002)
+    data["time"].update(dem_dt_s=2e-6, duration_s=0.02)
+    data["coupling"]["fluid_dt_s"] = 2e-5
+    data["output"]["particles_interval_s"] = 0.004
+    scene_file = tmp_path / "one.toml"
+    scene_file.write_text(_to_toml(data))
+    summary = run_scene(scene_file, tmp_path / "run", show_progress=False)
+    run = tmp_path / "run"
+    assert summary["fluid_steps"] == 1000 and summary["particles_lost"] == 0
+    assert (run / "particles.pvd").is_file() and (run / "gas" / "gas.foam").is_file()
+    series = json.loads((run / "gas" / "VTK" / "gas.vtm.series").read_text())
+    assert len(series["files"]) == 6  # t = 0, 0.004, ..., 0.02
+    rows = np.loadtxt(run / "transport.csv", delimiter=",", skiprows=1)
+    assert rows.shape[1] == 2 and rows[-1, 0] == pytest.approx(0.02)
+    assert json.loads((run / "summary.json").read_text())["max_momentum_imbalance"] == 0.0  # one-way
