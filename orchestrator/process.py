@@ -86,6 +86,21 @@ class ManagedProcess:
         self.stop()
 
 
+def pid_alive(pid: int) -> bool:
+    """True if the process exists and is not a zombie (from /proc; no psutil)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+
+
 def _signal_group(pid: int, sig: int) -> None:
     try:
         os.killpg(pid, sig)

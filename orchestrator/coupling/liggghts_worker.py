@@ -21,20 +21,11 @@ import numpy as np
 from ..dem.liggghts.deck import DECK_FILE
 from ..dem.liggghts.library import LiggghtsLibrary
 from ..gas.exchange import wait_for_file
+from ..process import pid_alive
 from .dem_exchange import DemExchange
 
 EXIT_PEER_GONE = 3
 EXIT_INVARIANT = 4
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -85,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
     every = args.thermo_every or k
     for n in range(1, args.exchanges + 1):
         path = ex.to_dem(n)
-        outcome = wait_for_file(path, args.timeout, lambda: _alive(args.coupler_pid) and not ex.stop_file.exists())
+        outcome = wait_for_file(path, args.timeout, lambda: pid_alive(args.coupler_pid) and not ex.stop_file.exists())
         if ex.stop_file.exists() and not path.exists():
             lmp.set_logging(True)
             lmp.command(f'print "sandstorm coupled worker: stop requested after fluid step {n - 1}"')

@@ -21,27 +21,13 @@ from pathlib import Path
 import numpy as np
 
 from orchestrator.output.particles import iter_particles
+from orchestrator.process import pid_alive as alive
 from orchestrator.stability.toml import to_toml
 
 from .scenes import bed
 
 ROOT = Path(__file__).resolve().parents[2]
 STOP_WITHIN_S = 10.0
-
-
-def alive(pid: int) -> bool:
-    """True if the process exists and is not a zombie (read from /proc, no psutil)."""
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return False
-    return stat.rsplit(")", 1)[1].split()[0] != "Z"
 
 
 def processes_mentioning(text: str) -> list[int]:
