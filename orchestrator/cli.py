@@ -49,13 +49,15 @@ def run(
     out: Optional[Path] = typer.Option(None, "--out", help="run directory (default runs/<scene name>)"),
     dem: str = typer.Option("liggghts", help="DEM solver: liggghts or reference"),
     progress: Optional[bool] = typer.Option(None, "--progress/--no-progress", help="progress bar (default: on a terminal)"),
+    restart: bool = typer.Option(False, "--restart", help="continue the coupled run in --out from its last checkpoint"
+                                 " (the scene may raise time.duration_s)"),
 ) -> None:
     """Run a scene and write log, VTK time series (.pvd) and summary.json."""
     from .run import run_scene
     from .summary import summary_lines
 
     try:
-        summary = run_scene(scene, out, dem, show_progress=progress)
+        summary = run_scene(scene, out, dem, show_progress=progress, restart=restart)
     except SandstormError as exc:
         _fail(exc)
     except KeyboardInterrupt:
@@ -120,11 +122,26 @@ def report(
     window: Optional[tuple[float, float]] = typer.Option(None, "--window", help="statistics window T0 T1 in s"),
     bins: int = typer.Option(100, "--bins", help="equal height bins of the fine profiles"),
     out: Optional[Path] = typer.Option(None, "--out", help="report directory (default RUN_DIR/report)"),
+    findings_only: bool = typer.Option(False, "--findings-only", help="only the findings table, from an existing stats.h5"),
 ) -> None:
-    """The seed paper's Eulerian statistics of a run: figures 3-12, CSV, HDF5 and report.html."""
+    """The seed paper's Eulerian statistics of a run: figures 3-12, CSV, HDF5, findings and report.html."""
     from .report.cli import main as report_main
 
-    raise typer.Exit(report_main(run_dir, window=window, bins=bins, out=out))
+    raise typer.Exit(report_main(run_dir, window=window, bins=bins, out=out, findings_only=findings_only))
+
+
+@app.command()
+def study(
+    study_file: Path = typer.Argument(..., help="a STUDY.toml"),
+    out: Optional[Path] = typer.Option(None, "--out", help="study directory (default runs/study-<name>)"),
+    jobs: Optional[int] = typer.Option(None, "--jobs", min=1,
+                                       help="points run at once (default: the study's jobs, else the cores)"),
+    reuse: bool = typer.Option(False, "--reuse", help="keep points that finished earlier with the same scene"),
+) -> None:
+    """Sweep the knobs that trade accuracy for time: error vs wall time per setting, Pareto plots."""
+    from .study.cli import main as study_main
+
+    raise typer.Exit(study_main(study_file, out=out, jobs=jobs, reuse=reuse))
 
 
 @app.command()

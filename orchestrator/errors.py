@@ -31,6 +31,10 @@ class SceneError(SandstormError):
         super().__init__("\n".join(f"{self.source}: {p}" for p in self.problems))
 
 
+class StudyError(SceneError):
+    """A study file (``sandstorm study``) is missing, unreadable or holds a bad value."""
+
+
 class PreflightError(SandstormError):
     """A scene passes validation but its numbers would make the run unstable or meaningless."""
 
@@ -99,3 +103,9 @@ def last_lines(path: Path | None, n: int) -> list[str]:
         return []
     lines = [ln.rstrip() for ln in text.splitlines() if ln.strip()]
     return lines[-n:]
+
+
+class RestartError(SandstormError):
+    """A run cannot be restarted: no complete checkpoint, or the scene no longer matches it."""
+
+    exit_code = 2

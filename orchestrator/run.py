@@ -27,8 +27,10 @@ def run_scene(
     out_dir: Optional[Path] = None,
     dem: str = "liggghts",
     show_progress: Optional[bool] = None,
+    restart: bool = False,
 ) -> dict:
-    """Run a dry (gas-free) scene with the chosen DEM solver; returns the summary."""
+    """Run a scene with the chosen DEM solver (coupled to the gas when it has one); returns
+    the summary. ``restart`` continues a coupled run in ``out_dir`` from its last checkpoint."""
     path = resolve_scene_path(scene_path)
     scene = load_scene(path)
     if scene.gas is not None and scene.coupling is None:
@@ -42,8 +44,15 @@ def run_scene(
         raise PreflightError("\n".join(f"{path}: {f.line()}" for f in errors))
     for f in findings:
         print(f"{path}: {f.line()}", file=sys.stderr)
-    run_dir = prepare_run_dir(out_dir or default_run_dir(scene.name))
+    if restart and scene.coupling is None:
+        raise SandstormError(f"{path}: --restart continues coupled runs; this scene has no [coupling]")
+    target_dir = Path(out_dir or default_run_dir(scene.name))
+    if restart and not target_dir.is_dir():
+        raise SandstormError(f"--restart: run directory {target_dir} does not exist")
+    run_dir = prepare_run_dir(target_dir)
     for name in STALE_OUTPUTS:
+        if restart and name == "post":
+            continue  # the snapshots up to the checkpoint are part of the continued run
         target = run_dir / name
         if target.is_dir():
             shutil.rmtree(target)
@@ -59,7 +68,7 @@ def run_scene(
         live: dict = {}
         with RunProgress(f"{scene.name} ({dem} + sandFoam)", scene.time.dem_dt_s, enabled=show_progress,
                          extra=q_label(live)) as progress:
-            coupled = run_coupled(scene, run_dir, dem, progress=progress, live=live)
+            coupled = run_coupled(scene, run_dir, dem, progress=progress, live=live, restart=restart)
         wall = coupled.wall_time_s
         from .gas.solver import GasSolver
 

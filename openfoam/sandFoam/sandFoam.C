@@ -404,11 +404,25 @@ int main(int argc, char *argv[])
         if (coupled)
         {
             tSolve += sandExchange::now() - tSolve0;
+        }
+
+        // The time directory is complete before the coupler hears of this step, so a
+        // checkpoint the coupler commits never names a half-written directory. The last
+        // step is always written: a run's final checkpoint names it.
+        if (runTime.value() > runTime.endTime().value() - 0.5*runTime.deltaTValue())
+        {
+            runTime.writeNow();
+        }
+        else
+        {
+            runTime.write();
+        }
+
+        if (coupled)
+        {
             writeFromGas(runTime.timeIndex());
             ++nCoupledSteps;
         }
-
-        runTime.write();
 
         if (logThisStep)
         {

@@ -20,6 +20,11 @@ writes ``transport.csv`` so far and ``failure.txt`` (step, time, message), asks 
 solver to stop (each keeps what it wrote: VTK snapshots, the last OpenFOAM time), kills
 what does not stop within ``STOP_GRACE_S`` and re-raises. While the run is live,
 ``pids.json`` in the run directory names the coupler, sandFoam and DEM process ids.
+
+Checkpoints (``orchestrator.coupling.checkpoint``) are written every
+``output.checkpoint_interval_s`` and after the last step; ``restart=True`` continues the
+run from the last complete one (the reference DEM then repeats the uninterrupted run bit
+for bit).
 """
 
 from __future__ import annotations
@@ -38,6 +43,7 @@ from ..errors import SolverFailed
 from ..rundir import write_atomic
 from ..scene import Scene
 from ..watchdog import Watchdog, WatchdogReport
+from . import checkpoint
 from .exchange_step import lag_carry, momentum_imbalance, particle_force, prepare_exchange
 from .peers import make_peer
 
@@ -87,7 +93,10 @@ def run_coupled(
     progress: Optional[Callable[[int, int], None]] = None,
     live: Optional[dict] = None,
     max_fluid_steps: Optional[int] = None,
+    restart: bool = False,
 ) -> CoupledResult:
+    """Run the coupled scene in ``run_dir``; with ``restart`` continue from its last checkpoint."""
+    from ..gas.case import case_options
     from ..gas.mesh import block_mesh
     from ..gas.solver import GasSolver
 
@@ -101,9 +110,17 @@ def run_coupled(
     k = c.dem_steps_per_fluid_step
     thermo_s = scene.output.thermo_interval_s or scene.output.particles_interval_s / 10.0
     q_every = max(1, int(round(thermo_s / c.fluid_dt_s)))
+    # a run cut short by max_fluid_steps (benchmarks) writes no checkpoints
+    ck_every = checkpoint.checkpoint_steps(scene) if max_fluid_steps is None else -1
     timing = CouplingTiming()
     t_start = time.perf_counter()
-    gas = GasSolver(scene)
+    resumed = None
+    if restart:
+        ck_dir, info = checkpoint.for_restart(run_dir, scene, dem)
+        checkpoint.prune_after(run_dir, info, GasSolver.case_dir(run_dir))
+        checkpoint.set_aside_logs(run_dir, info.step)
+        resumed = (ck_dir, info, checkpoint.load_coupler_state(ck_dir))
+    gas = GasSolver(scene, options=case_options(scene, start_time=resumed[1].gas_time) if resumed else None)
     gas.write_input(run_dir)
     peer = make_peer(dem, scene, run_dir)
     peer.write_input()
@@ -112,19 +129,27 @@ def run_coupled(
     rows: list[tuple[float, float]] = []
     worst = 0.0
     bounded_max = 0
-    n = 0
+    carry = np.zeros((mesh.n_cells, 3))
+    n0 = 0
+    if resumed is not None:
+        _, info, saved = resumed
+        n0 = info.step
+        rows = [tuple(r) for r in saved["transport"]]
+        worst, bounded_max, carry = saved["worst"], saved["bounded"], saved["carry"]
+    n = n0
     try:
-        state = gas.execute(run_dir, coupler_pid=os.getpid())
-        ids, x, v = peer.start()
+        state = gas.execute(run_dir, coupler_pid=os.getpid(), first_step=n0)
+        ids, x, v = peer.start(first_step=n0, last_step=n_fluid, checkpoint_every=ck_every,
+                               restore=resumed[0] if resumed else None)
         _write_pids(run_dir, gas, peer)
         timing.startup_s = time.perf_counter() - t_start
-        watch.check_particles(0, 0.0, ids, x, v, solver=_dem_label(peer), log_file=_dem_log(peer))
-        watch.check_gas(0, 0.0, state, log_file=gas.log_file)
+        watch.check_particles(n0, n0 * dt_f, ids, x, v, solver=_dem_label(peer), log_file=_dem_log(peer))
+        watch.check_gas(n0, n0 * dt_f, state, log_file=gas.log_file)
         u = state.U
-        rows.append((0.0, transport_rate(scene, v)))
+        if resumed is None:
+            rows.append((0.0, transport_rate(scene, v)))
         concurrent = c.schedule == "concurrent"
-        carry = np.zeros((mesh.n_cells, 3))
-        for n in range(1, n_fluid + 1):
+        for n in range(n0 + 1, n_fluid + 1):
             t_n = n * dt_f
             t0 = time.perf_counter()
             feed = prepare_exchange(scene, mesh, volumes, x, v, u, carry if concurrent else None)
@@ -172,6 +197,8 @@ def run_coupled(
                 rows.append((t_n, q))
                 if live is not None:
                     live["Q"] = q
+            if ck_every >= 0 and (n == n_fluid or (ck_every and n % ck_every == 0)):
+                _write_checkpoint(scene, run_dir, dem, n, peer, gas.case, carry, rows, worst, bounded_max)
             if progress is not None:
                 progress(n * k, n_fluid * k)
         peer.stop()
@@ -202,6 +229,20 @@ def run_coupled(
         bounded_cells_max=bounded_max,
         watchdog=watch_report,
     )
+
+
+def _write_checkpoint(scene: Scene, run_dir: Path, dem: str, n: int, peer, gas_case: Path, carry: np.ndarray,
+                      rows: list, worst: float, bounded_max: int) -> None:
+    """Build the checkpoint of fluid step n in staging and commit it (see coupling.checkpoint)."""
+    t_n = n * scene.coupling.fluid_dt_s
+    staging = checkpoint.begin(run_dir)
+    peer.save_checkpoint(n, staging)
+    checkpoint.save_coupler_state(staging, carry, np.array(rows), worst, bounded_max)
+    info = checkpoint.CheckpointInfo(
+        step=n, time_s=t_n, dem_step=n * scene.coupling.dem_steps_per_fluid_step, dem=dem,
+        gas_time=checkpoint.gas_time_name(gas_case, t_n), scene=checkpoint.comparable(scene),
+    )
+    checkpoint.commit(run_dir, info)
 
 
 def _gas_timing(gas) -> dict:

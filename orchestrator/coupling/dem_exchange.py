@@ -28,6 +28,11 @@ KIND_FROM_DEM = 5
 FROM_DEM_COLUMNS = ("id", "x", "y", "z", "vx", "vy", "vz")
 
 
+def restart_file_name(step: int) -> str:
+    """The LIGGGHTS restart file the worker writes after fluid step ``step`` (in the run dir)."""
+    return f"dem-{step}.restart"
+
+
 class DemExchange:
     """The exchange directory between the coupler and one DEM process."""
 

@@ -1,11 +1,15 @@
 """The LIGGGHTS side of a coupled run: one process that owns a LIGGGHTS instance.
 
     python -m orchestrator.coupling.liggghts_worker RUN_DIR --exchange DIR --steps-per-exchange K
-        --exchanges N --coupler-pid PID [--timeout S]
+        --exchanges N --coupler-pid PID [--timeout S] [--deck FILE] [--first-exchange N0]
+        [--checkpoint-every M]
 
 It reads the run's deck (which has no run command), writes the initial state, then for
 each fluid step waits for the coupler's forces, sets them, advances K DEM steps and writes
-the new state. It stops cleanly on the coupler's stop file, and exits with a message in
+the new state. A restart reads a deck that continues from a restart file and starts
+counting at fluid step N0. Every M fluid steps and after the last one it writes the
+LIGGGHTS restart file ``dem-<n>.restart`` (before the state of that step, so the file is
+complete when the coupler sees the state) for the coupler's checkpoint. It stops cleanly on the coupler's stop file, and exits with a message in
 log.liggghts when the coupler is gone, a particle is lost or a value is not finite.
 """
 
@@ -22,7 +26,7 @@ from ..dem.liggghts.deck import DECK_FILE
 from ..dem.liggghts.library import LiggghtsLibrary
 from ..gas.exchange import wait_for_file
 from ..process import pid_alive
-from .dem_exchange import DemExchange
+from .dem_exchange import DemExchange, restart_file_name
 
 EXIT_PEER_GONE = 3
 EXIT_INVARIANT = 4
@@ -37,6 +41,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--coupler-pid", type=int, required=True)
     ap.add_argument("--timeout", type=float, default=120.0)
     ap.add_argument("--thermo-every", type=int, default=0, help="DEM steps between log lines (0: every exchange)")
+    ap.add_argument("--deck", type=Path, default=Path(DECK_FILE))
+    ap.add_argument("--first-exchange", type=int, default=0, help="fluid step of the initial state (a restart)")
+    ap.add_argument("--checkpoint-every", type=int, default=0, help="fluid steps between restart files (0: after the last only; -1: never)")
     args = ap.parse_args(argv)
 
     os.chdir(args.run_dir)
@@ -50,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
         lmp.close()
         return code
 
-    lmp.file(Path(DECK_FILE))
+    lmp.file(args.deck)
     lmp.command("run 0 post no")
     n0 = lmp.natoms
     dt = lmp.dt_s
@@ -70,11 +77,12 @@ def main(argv: list[str] | None = None) -> int:
     if ids.size != n0 or ids.min() != 1 or ids.max() != n0:
         return fail(EXIT_INVARIANT, f"particle ids must be 1..{n0} (the deck's data file numbers them so)")
     try:
-        state(0)
+        state(args.first_exchange)
     except FloatingPointError as exc:
         return fail(EXIT_INVARIANT, str(exc))
     every = args.thermo_every or k
-    for n in range(1, args.exchanges + 1):
+    ck = args.checkpoint_every
+    for n in range(args.first_exchange + 1, args.exchanges + 1):
         path = ex.to_dem(n)
         outcome = wait_for_file(path, args.timeout, lambda: pid_alive(args.coupler_pid) and not ex.stop_file.exists())
         if ex.stop_file.exists() and not path.exists():
@@ -94,6 +102,8 @@ def main(argv: list[str] | None = None) -> int:
         lmp.command(f"run {k} pre no post no")
         if lmp.natoms != n0:
             return fail(EXIT_INVARIANT, f"particles lost: {n0} at start, {lmp.natoms} after DEM step {lmp.timestep}")
+        if ck >= 0 and (n == args.exchanges or (ck and n % ck == 0)):
+            lmp.command(f"write_restart {restart_file_name(n)}")
         try:
             state(n)
         except FloatingPointError as exc:

@@ -1,7 +1,9 @@
 """The DEM side of the coupler: the same three calls for LIGGGHTS and the reference DEM.
 
 ``start()`` returns the initial (ids, x, v); ``advance(n, force)`` holds ``force`` for one
-fluid step's DEM steps and returns the new (x, v); ``stop()`` ends cleanly. LIGGGHTS runs
+fluid step's DEM steps and returns the new (x, v); ``stop()`` ends cleanly.
+``save_checkpoint(n, directory)`` puts the DEM's state after fluid step n into a checkpoint
+being built; ``start(..., restore=directory)`` continues from one. LIGGGHTS runs
 in its own process (``liggghts_worker``) behind file exchange; the reference DEM runs in
 this process and writes the same snapshots.
 """
@@ -15,16 +17,19 @@ from pathlib import Path
 
 import numpy as np
 
-from ..dem.liggghts.deck import steps_every
+from ..dem.liggghts.deck import render_deck, steps_every
 from ..errors import SolverFailed, last_lines
 from ..output.contacts import write_contacts
 from ..output.particles import POST_DIR, write_particles
 from ..process import ManagedProcess
 from ..scene import Scene
-from .dem_exchange import DemExchange
+from .dem_exchange import DemExchange, restart_file_name
 
 DEM_EXCHANGE_DIR = "exchange-dem"
 WORKER_LOG = "log.liggghts-worker"
+RESTART_DECK = "in.liggghts-restart"
+LIGGGHTS_CHECKPOINT = "dem.restart"
+REFERENCE_CHECKPOINT = "dem.pkl"
 
 
 class LiggghtsPeer:
@@ -44,10 +49,11 @@ class LiggghtsPeer:
 
         LiggghtsSolver(self.scene).write_input(self.run_dir)
 
-    def start(self):
+    def start(self, first_step: int = 0, last_step: int | None = None, checkpoint_every: int = 0,
+              restore: Path | None = None):
         self.exchange.prepare()
         c = self.scene.coupling
-        fluid_steps = int(round(self.scene.time.duration_s / c.fluid_dt_s))
+        fluid_steps = last_step if last_step is not None else int(round(self.scene.time.duration_s / c.fluid_dt_s))
         thermo_s = self.scene.output.thermo_interval_s or self.scene.output.particles_interval_s / 10.0
         argv = [
             sys.executable, "-m", "orchestrator.coupling.liggghts_worker", str(self.run_dir.resolve()),
@@ -57,16 +63,30 @@ class LiggghtsPeer:
             "--coupler-pid", str(os.getpid()),
             "--timeout", f"{self.timeout_s:g}",
             "--thermo-every", str(steps_every(thermo_s, self.scene.time.dem_dt_s)),
+            "--first-exchange", str(first_step),
+            "--checkpoint-every", str(checkpoint_every),
         ]
+        if restore is not None:
+            rel = os.path.relpath(Path(restore) / LIGGGHTS_CHECKPOINT, self.run_dir)
+            (self.run_dir / RESTART_DECK).write_text(render_deck(self.scene, restart_file=rel))
+            argv += ["--deck", RESTART_DECK]
         self._log = open(self.run_dir / WORKER_LOG, "wb")
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(Path(__file__).resolve().parents[2]),
                                                           env.get("PYTHONPATH")]))
         self.proc = ManagedProcess(argv, cwd=self.run_dir, stdout=self._log, env=env, name="LIGGGHTS worker")
         self.command = argv
-        ids, x, v, _ = self._receive(0)
+        ids, x, v, _ = self._receive(first_step)
         self.ids = ids
         return ids, x, v
+
+    def save_checkpoint(self, step: int, directory: Path) -> None:
+        """Move the worker's restart file of fluid step ``step`` into the checkpoint being built."""
+        src = self.run_dir / restart_file_name(step)
+        if not src.is_file():
+            raise SolverFailed("LIGGGHTS", f"no restart file {src.name} after fluid step {step}",
+                               command=self.command, run_dir=self.run_dir, log_file=self.run_dir / "log.liggghts")
+        os.replace(src, Path(directory) / LIGGGHTS_CHECKPOINT)
 
     def _alive(self) -> bool:
         return self.proc is not None and self.proc.poll() is None
@@ -152,13 +172,27 @@ class ReferencePeer:
     def write_input(self) -> None:
         self.solver.write_input(self.run_dir)
 
-    def start(self):
-        self.engine = self.solver.create_engine()
+    def start(self, first_step: int = 0, last_step: int | None = None, checkpoint_every: int = 0,
+              restore: Path | None = None):
+        from ..dem.reference.engine import ReferenceEngine
+
         self._log = open(self.run_dir / "log.reference", "w")
         self._log.write("step atoms ke rke\n")
+        if restore is None:
+            self.engine = self.solver.create_engine()
+            self._outputs(0)
+        else:
+            self.engine = ReferenceEngine.load_state(self.scene, Path(restore) / REFERENCE_CHECKPOINT)
+            expected = first_step * self.k
+            if self.engine.step_count != expected:
+                raise SolverFailed("reference DEM", f"checkpoint holds DEM step {self.engine.step_count},"
+                                   f" fluid step {first_step} needs {expected}", run_dir=self.run_dir)
         self.ids = np.arange(1, self.engine.n + 1)
-        self._outputs(0)
         return self.ids, self.engine.positions(), self.engine.velocities()
+
+    def save_checkpoint(self, step: int, directory: Path) -> None:
+        """The engine's whole state (positions, spins, contact histories, neighbour lists)."""
+        self.engine.save_state(Path(directory) / REFERENCE_CHECKPOINT)
 
     def _outputs(self, step: int) -> None:
         e = self.engine

@@ -74,6 +74,8 @@ class CaseOptions:
     write_interval: float
     log_interval: int
     application: str = "sandFoam"
+    start_time: str = "0"
+    """time directory the solver starts from (a restart: the checkpoint's)"""
     k_epsilon: KEpsilonCoeffs = field(default_factory=KEpsilonCoeffs)
     solver: SolverControls = field(default_factory=SolverControls)
 
@@ -87,6 +89,7 @@ def case_options(
     write_interval: Optional[float] = None,
     log_interval: Optional[int] = None,
     application: str = "sandFoam",
+    start_time: str = "0",
     k_epsilon: Optional[KEpsilonCoeffs] = None,
     solver: Optional[SolverControls] = None,
 ) -> CaseOptions:
@@ -118,6 +121,7 @@ def case_options(
         write_interval=write_interval,
         log_interval=log_interval,
         application=application,
+        start_time=start_time,
         k_epsilon=k_epsilon or KEpsilonCoeffs(),
         solver=solver or SolverControls(),
     )
@@ -253,6 +257,7 @@ def case_context(scene: Scene, options: CaseOptions) -> dict:
         "epsilon_top": num(u_star**3 / (keps.kappa * dom.height_y_m)),
         "delta_t": num(options.delta_t),
         "end_time": num(options.end_time),
+        "start_time": options.start_time,
         "write_interval": num(options.write_interval),
         "log_interval": options.log_interval,
         "solver": {

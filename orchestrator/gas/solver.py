@@ -196,8 +196,9 @@ class GasSolver:
         return wall
 
     # ------------------------------------------------------------------
-    def execute(self, run_dir: Path, *, coupler_pid: Optional[int] = None):
-        """Coupled mode: start sandFoam and return the initial GasState.
+    def execute(self, run_dir: Path, *, coupler_pid: Optional[int] = None, first_step: int = 0):
+        """Coupled mode: start sandFoam and return the initial GasState (of fluid step
+        ``first_step``: a restart starts from the time directory of options.start_time).
         Standalone mode: march to endTime; return the wall time in s."""
         case = self.case_dir(run_dir)
         if self.case is None:
@@ -206,9 +207,9 @@ class GasSolver:
             raise SetupError(f"{case} has no mesh: call write_input first")
         if self.options.mode == "standalone":
             return self.run_tool(self.name, [])
-        return self.start(coupler_pid=coupler_pid)
+        return self.start(coupler_pid=coupler_pid, first_step=first_step)
 
-    def start(self, *, coupler_pid: Optional[int] = None) -> GasState:
+    def start(self, *, coupler_pid: Optional[int] = None, first_step: int = 0) -> GasState:
         if self.proc is not None:
             raise SetupError("sandFoam is already running for this solver")
         assert self.case is not None
@@ -232,9 +233,9 @@ class GasSolver:
         except OSError as exc:
             self._log_handle.close()
             raise SetupError(f"cannot start {self.command[0]}: {exc}") from None
-        self.current_step = 0
+        self.current_step = first_step
         self.timing = ExchangeTiming()
-        return self._receive(0, max(self.timeout_s, START_TIMEOUT_S), timed=False)
+        return self._receive(first_step, max(self.timeout_s, START_TIMEOUT_S), timed=False)
 
     def _alive(self) -> bool:
         return self.proc is not None and self.proc.poll() is None

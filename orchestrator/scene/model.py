@@ -153,6 +153,11 @@ class Output(_Frozen):
     particles_interval_s: Positive
     thermo_interval_s: Optional[Positive] = Field(None, description="log line interval; default = particles interval / 10")
     contacts: bool = Field(False, description="also dump per-contact forces (VTK) at each particle output")
+    checkpoint_interval_s: Optional[Positive] = Field(
+        None,
+        description="coupled runs: write a restartable checkpoint this often (a whole multiple of"
+        " particles_interval_s, when the gas writes its fields); one is always written at the end",
+    )
 
 
 class Gravity(_Frozen):
@@ -267,6 +272,14 @@ class Scene(_Frozen):
                 f"output.particles_interval_s = {self.output.particles_interval_s} is shorter than"
                 f" time.dem_dt_s = {self.time.dem_dt_s}"
             )
+        ck = self.output.checkpoint_interval_s
+        if ck is not None:
+            every = ck / self.output.particles_interval_s
+            if every < 1 - 1e-9 or abs(every - round(every)) > 1e-6 * every:
+                raise ValueError(
+                    f"output.checkpoint_interval_s = {ck} must be a whole multiple of"
+                    f" output.particles_interval_s = {self.output.particles_interval_s} (the gas writes its fields then)"
+                )
         if self.bed is not None and self.bed.frozen_below_m >= dom.height_y_m:
             raise ValueError(
                 f"bed.frozen_below_m = {self.bed.frozen_below_m} must be below domain.height_y_m = {dom.height_y_m}"

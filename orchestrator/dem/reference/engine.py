@@ -13,6 +13,7 @@ take part in contacts with m* = m/2, as in the deck (no ``fix freeze``).
 
 from __future__ import annotations
 
+import pickle
 from typing import Optional
 
 import numpy as np
@@ -105,6 +106,28 @@ class ReferenceEngine:
         self._compute_forces(update_history=False)
 
     # ------------------------------------------------------------------ API
+    DERIVED = ("scene", "pair_law", "wall_law", "walls")
+    """Attributes rebuilt from the scene on load; everything else is state and is saved."""
+
+    def save_state(self, path) -> None:
+        """Write the whole state (a checkpoint): loading it continues bit for bit."""
+        state = {k: v for k, v in vars(self).items() if k not in self.DERIVED}
+        with open(path, "wb") as fh:
+            pickle.dump(state, fh, protocol=pickle.HIGHEST_PROTOCOL)
+
+    @classmethod
+    def load_state(cls, scene: Scene, path) -> "ReferenceEngine":
+        """An engine continuing from :meth:`save_state`'s file, for the same scene."""
+        with open(path, "rb") as fh:
+            state = pickle.load(fh)
+        engine = cls.__new__(cls)
+        engine.scene = scene
+        engine.pair_law = contact_law(scene, wall=False)
+        engine.wall_law = contact_law(scene, wall=True)
+        engine.walls = scene_walls(scene)
+        engine.__dict__.update(state)
+        return engine
+
     @property
     def time_s(self) -> float:
         return self.step_count * self.dt

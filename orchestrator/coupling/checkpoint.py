@@ -1,0 +1,216 @@
+"""Checkpoints of a coupled run: what a restart needs to continue the same trajectory.
+
+``RUN/checkpoint/`` holds
+
+- ``checkpoint.json``: the fluid step, its time, the DEM solver, the gas time directory and
+  the scene the run had (a restart must use the same scene, apart from its duration and
+  checkpoint interval);
+- ``coupler.npz``: the coupler's own state (the concurrent schedule's lag carry, the
+  transport-rate rows so far, the running maxima);
+- ``dem.restart`` (LIGGGHTS ``write_restart``: positions, velocities, spins, contact
+  histories) or ``dem.pkl`` (the reference engine's whole state).
+
+The gas state is the OpenFOAM time directory ``gas/<time>``, written with 17 significant
+digits so the restart reads back the very numbers the solver held.
+
+A checkpoint is built in ``checkpoint.tmp/`` and renamed to ``checkpoint/`` only when
+complete; the previous one stays as ``checkpoint.old/`` until then. A crash at any moment
+therefore leaves the last complete checkpoint in place, never a half-written one.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from ..errors import RestartError
+from ..rundir import write_atomic
+from ..scene import Scene
+
+CHECKPOINT_DIR = "checkpoint"
+STAGING_DIR = "checkpoint.tmp"
+PREVIOUS_DIR = "checkpoint.old"
+INFO_FILE = "checkpoint.json"
+COUPLER_FILE = "coupler.npz"
+MAY_DIFFER = (("time", "duration_s"), ("output", "checkpoint_interval_s"))
+"""Scene fields a restart may change: the run's end and how often it checkpoints."""
+SNAPSHOT = re.compile(r"^(particles|particles_boundingBox|contacts)_(\d+)\.(vtp|vtr|txt)$")
+
+
+@dataclass(frozen=True)
+class CheckpointInfo:
+    step: int
+    """fluid step of the checkpoint"""
+    time_s: float
+    dem_step: int
+    dem: str
+    gas_time: str
+    """name of the gas's time directory at the checkpoint"""
+    scene: dict
+
+
+def checkpoint_steps(scene: Scene) -> int:
+    """Fluid steps between checkpoints (0: only at the end of the run)."""
+    ck = scene.output.checkpoint_interval_s
+    if ck is None:
+        return 0
+    return max(1, int(round(ck / scene.coupling.fluid_dt_s)))
+
+
+def comparable(scene: Scene) -> dict:
+    """The scene as JSON without the fields a restart may change."""
+    d = scene.model_dump(mode="json")
+    for section, key in MAY_DIFFER:
+        d.get(section, {}).pop(key, None)
+    return d
+
+
+def begin(run_dir: Path) -> Path:
+    """A fresh, empty staging directory for the next checkpoint."""
+    staging = Path(run_dir) / STAGING_DIR
+    if staging.exists():
+        shutil.rmtree(staging)
+    staging.mkdir()
+    return staging
+
+
+def save_coupler_state(staging: Path, carry: np.ndarray, transport: np.ndarray, worst: float, bounded: int) -> None:
+    with open(staging / COUPLER_FILE, "wb") as fh:
+        np.savez(fh, carry=carry, transport=transport, worst=worst, bounded=bounded)
+
+
+def load_coupler_state(directory: Path) -> dict:
+    with np.load(directory / COUPLER_FILE) as z:
+        return {"carry": z["carry"], "transport": z["transport"], "worst": float(z["worst"]),
+                "bounded": int(z["bounded"])}
+
+
+def commit(run_dir: Path, info: CheckpointInfo) -> Path:
+    """Make the staged checkpoint the current one (two renames; the old one is removed last)."""
+    run_dir = Path(run_dir)
+    staging = run_dir / STAGING_DIR
+    write_atomic(staging / INFO_FILE, json.dumps(asdict(info), indent=1) + "\n")
+    _sync_dir(staging)
+    current = run_dir / CHECKPOINT_DIR
+    previous = run_dir / PREVIOUS_DIR
+    if previous.exists():
+        shutil.rmtree(previous)
+    if current.exists():
+        os.replace(current, previous)
+    os.replace(staging, current)
+    _sync_dir(run_dir)
+    if previous.exists():
+        shutil.rmtree(previous)
+    return current
+
+
+def _sync_dir(path: Path) -> None:
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def read_info(directory: Path) -> Optional[CheckpointInfo]:
+    try:
+        return CheckpointInfo(**json.loads((directory / INFO_FILE).read_text()))
+    except (OSError, ValueError, TypeError):
+        return None
+
+
+def latest(run_dir: Path) -> Optional[tuple[Path, CheckpointInfo]]:
+    """The last complete checkpoint: checkpoint/, else checkpoint.old/ (a commit cut short)."""
+    for name in (CHECKPOINT_DIR, PREVIOUS_DIR):
+        d = Path(run_dir) / name
+        info = read_info(d)
+        if info is not None:
+            return d, info
+    return None
+
+
+def for_restart(run_dir: Path, scene: Scene, dem: str) -> tuple[Path, CheckpointInfo]:
+    """The checkpoint a restart continues from, after checking it matches ``scene`` and ``dem``."""
+    found = latest(run_dir)
+    if found is None:
+        raise RestartError(f"{run_dir}: no complete checkpoint to restart from (coupled runs write"
+                           f" {CHECKPOINT_DIR}/ at output.checkpoint_interval_s and at their end)")
+    directory, info = found
+    if info.dem != dem:
+        raise RestartError(f"{directory}: the checkpoint is of --dem {info.dem}; restart with --dem {info.dem}")
+    now = comparable(scene)
+    changed = sorted(_differences(info.scene, now))
+    if changed:
+        shown = "; ".join(changed[:4]) + ("; ..." if len(changed) > 4 else "")
+        raise RestartError(f"{directory}: the scene differs from the checkpointed run ({shown}); only"
+                           " time.duration_s and output.checkpoint_interval_s may change on a restart")
+    end = int(round(scene.time.duration_s / scene.coupling.fluid_dt_s))
+    if end <= info.step:
+        raise RestartError(f"{directory}: the checkpoint is at t = {info.time_s:g} s (fluid step {info.step});"
+                           f" time.duration_s = {scene.time.duration_s} ends no later: raise it to continue")
+    return directory, info
+
+
+def _differences(old, new, prefix: str = ""):
+    if isinstance(old, dict) and isinstance(new, dict):
+        for key in sorted(set(old) | set(new)):
+            yield from _differences(old.get(key), new.get(key), f"{prefix}{key}.")
+    elif old != new:
+        yield f"{prefix[:-1]} was {old!r}, now {new!r}"
+
+
+def prune_after(run_dir: Path, info: CheckpointInfo, gas_case: Optional[Path]) -> list[Path]:
+    """Remove outputs written after the checkpoint (a restart writes them again). Returns them."""
+    removed: list[Path] = []
+    post = Path(run_dir) / "post"
+    if post.is_dir():
+        for f in post.iterdir():
+            m = SNAPSHOT.match(f.name)
+            if m and int(m.group(2)) > info.dem_step:
+                f.unlink()
+                removed.append(f)
+    if gas_case is not None and gas_case.is_dir():
+        for d in gas_case.iterdir():
+            try:
+                t = float(d.name)
+            except ValueError:
+                continue
+            if d.is_dir() and t > info.time_s * (1 + 1e-9) + 1e-12:
+                shutil.rmtree(d)
+                removed.append(d)
+    return removed
+
+
+def gas_time_name(gas_case: Path, time_s: float) -> str:
+    """Name of the gas's time directory at ``time_s``; RestartError if it was not written."""
+    for d in gas_case.iterdir():
+        try:
+            t = float(d.name)
+        except ValueError:
+            continue
+        if d.is_dir() and abs(t - time_s) <= 1e-9 * max(1.0, time_s) and (d / "U").is_file():
+            return d.name
+    raise RestartError(f"{gas_case}: no time directory at t = {time_s:g} s for the checkpoint")
+
+
+def set_aside_logs(run_dir: Path, step: int) -> None:
+    """Keep the logs of the run so far as log.<tool>.to-step-<step>; the restart writes new ones."""
+    run_dir = Path(run_dir)
+    for folder in (run_dir, run_dir / "gas"):
+        if not folder.is_dir():
+            continue
+        for f in folder.glob("log.*"):
+            if f.is_file() and ".to-step-" not in f.name:
+                os.replace(f, f.with_name(f"{f.name}.to-step-{step}"))
