@@ -1,0 +1,147 @@
+"""``sandstorm study STUDY.toml``: what accuracy costs in time, knob by knob.
+
+Writes into the study directory (``--out``, default ``runs/study-<name>``):
+
+    study.toml            a copy of the study file
+    <point>/scene.toml    the derived scene of each sweep point (``sandstorm run`` reproduces it)
+    <point>/log.txt       what its run printed; <point>/run/ its run directory; <point>/result.json
+    <point>/stats.h5      the statistics samples of its run
+    study.csv             one row per point: cost, every QoI with sigma, error vs the reference
+    study.json            the same, with the window and the study's settings
+    study.md              the table and the cheapest settings within noise, for docs/
+    pareto.png            |error| against wall time per QoI, the Pareto front marked
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import sys
+from pathlib import Path
+from typing import Optional
+
+from ..errors import SandstormError
+from .metrics import QOIS, Estimate, RunMetrics
+from .plan import Point, plan
+from .plot import PLOT_FILE, plot_pareto
+from .runner import RUN_DIR, PointRun, run_points
+from .spec import Study, load_study
+from .table import Row, build_rows, describe, recommendations, table_lines, write_csv
+
+CSV_FILE = "study.csv"
+JSON_FILE = "study.json"
+MD_FILE = "study.md"
+EXIT_POINT_FAILED = 4
+EXIT_INTERRUPTED = 130
+
+
+def _echo(line: str) -> None:
+    print(line, flush=True)
+
+
+def main(study_file: Path, out: Optional[Path] = None, jobs: Optional[int] = None, reuse: bool = False) -> int:
+    """Entry point of ``sandstorm study``; returns the exit code."""
+    try:
+        study = load_study(study_file)
+        points = plan(study)
+    except SandstormError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    out_dir = Path(out) if out is not None else Path("runs") / f"study-{study.name}"
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        if Path(study_file).resolve() != (out_dir / "study.toml").resolve():
+            shutil.copyfile(study_file, out_dir / "study.toml")
+    except OSError as exc:
+        print(f"error: study directory {out_dir}: {exc}", file=sys.stderr)
+        return 2
+    n_jobs = jobs or study.spec.job_count
+    runnable = sum(p.needs_run for p in points)
+    _echo(f"[study] {study.name}: {len(points)} settings, {runnable} runs, up to {n_jobs} at once, in {out_dir}")
+    header = (f"sweep point of the study {study.name} ({Path(study_file).name}).\n"
+              "Reproduce: sandstorm run scene.toml --out run")
+    try:
+        runs = run_points(points, out_dir, study.spec.dem, n_jobs, header, reuse=reuse, echo=_echo)
+    except KeyboardInterrupt:
+        print("interrupted: sweep points stopped, outputs written so far kept", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    metrics, notes = analyse_points(study, points, runs, out_dir)
+    rows = build_rows(points, runs, metrics, notes)
+    advice = recommendations(rows)
+    for line in table_lines(rows) + ["cheapest settings indistinguishable from the reference:"] + advice:
+        _echo(line)
+    _write_markdown(study, rows, advice, out_dir / MD_FILE)
+    write_csv(rows, out_dir / CSV_FILE)
+    _write_json(study, rows, out_dir / JSON_FILE)
+    plot_pareto(rows, out_dir / PLOT_FILE, title=f"study {study.name}: accuracy against wall time")
+    _echo(f"[study] wrote {out_dir / CSV_FILE}, {out_dir / JSON_FILE}, {out_dir / MD_FILE}, {out_dir / PLOT_FILE}")
+    bad = [r for r in rows if r.status not in ("ok", "reused", "analysed")]
+    if bad:
+        _echo(f"[study] {len(bad)} setting(s) without results: " + ", ".join(r.point.label for r in bad))
+        return EXIT_POINT_FAILED
+    return 0
+
+
+def analyse_points(study: Study, points: list[Point], runs: dict[str, PointRun],
+                   out_dir: Path) -> tuple[dict[str, dict[str, Estimate]], dict[str, str]]:
+    """QoIs of every point that has a finished run (window_s points: the reference run)."""
+    st = study.spec.statistics
+    metrics: dict[str, dict[str, Estimate]] = {}
+    notes: dict[str, str] = {}
+    ref_id = points[0].id
+    readers: dict[str, RunMetrics] = {}
+    for p in points:
+        source = p.id if p.needs_run else ref_id
+        r = runs.get(source)
+        if r is None or not r.ok:
+            notes[p.id] = (f"run failed (exit {r.exit_code}); see {out_dir / source / 'log.txt'}"
+                           if r is not None else "not run")
+            if not p.needs_run:
+                notes[p.id] = f"the reference run has no results: {notes[p.id]}"
+            continue
+        try:
+            if source not in readers:
+                readers[source] = RunMetrics(out_dir / source / RUN_DIR, out_dir / source, st.bins, st.replicates)
+            metrics[p.id], _ = readers[source].at(p.window_s)
+        except (SandstormError, ValueError, OSError) as exc:
+            notes[p.id] = f"analysis failed: {str(exc).splitlines()[0]}"
+            _echo(f"[study] {p.label}: {notes[p.id]}")
+    return metrics, notes
+
+
+def _num(x: float) -> Optional[float]:
+    return x if isinstance(x, (int, float)) and math.isfinite(x) else None
+
+
+def _write_json(study: Study, rows: list[Row], path: Path) -> None:
+    data = {
+        "study": study.name,
+        "study_file": str(study.path),
+        "base_scene": study.spec.base,
+        "reference_window_s": list(study.window_s),
+        "qois": QOIS,
+        "settings": [
+            {"setting": r.point.label, "knob": r.point.knob, "value": r.point.value, "status": r.status,
+             "note": r.note, "wall_s": _num(r.wall_s), "cpu_s": _num(r.cpu_s), "wall_estimated": r.wall_estimated,
+             "speedup": _num(r.speedup), "window_s": list(r.point.window_s), "scene": describe(r.point),
+             "qoi": {k: {"value": _num(q.value), "sigma": _num(q.sigma), "reason": q.reason,
+                         "error": _num(r.error[k].value), "error_sigma": _num(r.error[k].sigma),
+                         "rel_error": _num(r.error[k].rel), "rel_error_sigma": _num(r.error[k].rel_sigma)}
+                     for k, q in r.qoi.items()}}
+            for r in rows
+        ],
+    }
+    path.write_text(json.dumps(data, indent=1) + "\n")
+
+
+def _write_markdown(study: Study, rows: list[Row], advice: list[str], path: Path) -> None:
+    t0, t1 = study.window_s
+    sc = study.reference
+    text = [f"# Study {study.name}", "",
+            f"Reference: {sc.particles.count} particles, {sc.time.duration_s:g} s simulated, statistics window"
+            f" {t0:g}-{t1:g} s. Study file: `{study.path.name}`.", "", "```", *table_lines(rows), "```", "",
+            "Cheapest settings indistinguishable from the reference (every QoI within 2 combined sigma):", ""]
+    text += [f"- {a}" for a in advice]
+    text += ["", f"![accuracy against wall time]({PLOT_FILE})", ""]
+    path.write_text("\n".join(text))

@@ -1,0 +1,129 @@
+"""Knob -> scene: each knob moves what it names and keeps the rest; the plan; scenes back to TOML."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from orchestrator.contact_theory import contact_numbers
+from orchestrator.errors import StudyError
+from orchestrator.scene import load_scene, scene_from_dict
+from orchestrator.study.knobs import KNOBS, contact_time_s, derive
+from orchestrator.study.plan import REFERENCE_ID, plan
+from orchestrator.study.scenefile import scene_toml
+from orchestrator.study.spec import KnobSpec, apply_knob, load_study
+
+ROOT = Path(__file__).resolve().parents[2]
+QUICK = load_scene(ROOT / "cases" / "quickstart")
+
+
+def knob(name, value, **kw):
+    return KNOBS[name].apply(QUICK, value, kw)
+
+
+def test_dt_fraction_keeps_the_fluid_step():
+    sc = knob("dt_fraction", 0.1)
+    k = sc.coupling.dem_steps_per_fluid_step
+    assert sc.coupling.fluid_dt_s == pytest.approx(QUICK.coupling.fluid_dt_s)
+    assert sc.time.dem_dt_s * k == pytest.approx(sc.coupling.fluid_dt_s)
+    # the nearest whole number of DEM steps per fluid step
+    assert k == round(QUICK.coupling.fluid_dt_s / (0.1 * contact_time_s(QUICK)))
+    assert sc.time.dem_dt_s / contact_time_s(sc) == pytest.approx(0.1, rel=0.05)
+    exact = knob("dt_fraction", 0.1, keep="steps")
+    assert exact.time.dem_dt_s == pytest.approx(0.1 * contact_time_s(QUICK))
+    assert exact.coupling.dem_steps_per_fluid_step == QUICK.coupling.dem_steps_per_fluid_step
+
+
+def test_stiffness_keeps_restitution_and_dt_over_tc():
+    sc = knob("stiffness_factor", 4.0)
+    assert sc.contact.kn_n_m == 4 * QUICK.contact.kn_n_m and sc.contact.kt_n_m == 4 * QUICK.contact.kt_n_m
+    before, after = contact_numbers(QUICK), contact_numbers(sc)
+    assert after["restitution_pair"] == pytest.approx(before["restitution_pair"], rel=1e-9)
+    assert after["contact_time_pair_s"] == pytest.approx(before["contact_time_pair_s"] / 2, rel=1e-9)
+    assert after["dt_over_contact_time"] == pytest.approx(before["dt_over_contact_time"], rel=1e-9)
+    assert sc.coupling.fluid_dt_s == pytest.approx(QUICK.coupling.fluid_dt_s)
+    hertz = derive(QUICK, {"contact": {"law": "hertz", "youngs_modulus_pa": 1e8, "poisson_ratio": 0.3,
+                                       "restitution": 0.8, "friction": 0.4, "kn_n_m": None, "kt_n_m": None,
+                                       "gamman_kg_s": None, "gammat_kg_s": None}})
+    stiff = KNOBS["stiffness_factor"].apply(hertz, 10.0, {})
+    assert stiff.contact.youngs_modulus_pa == pytest.approx(1e9)
+    # the same dt / t_c up to the rounding to whole DEM steps per fluid step
+    assert contact_numbers(stiff)["dt_over_contact_time"] == pytest.approx(
+        contact_numbers(hertz)["dt_over_contact_time"], rel=0.05)
+
+
+def test_grid_steps_width_drag_and_dimension():
+    g = knob("cells_y", 20)
+    assert (g.gas.mesh.cells_x, g.gas.mesh.cells_y) == (3, 20)
+    s = knob("dem_steps_per_fluid_step", 20)
+    assert s.time.dem_dt_s == QUICK.time.dem_dt_s and s.coupling.fluid_dt_s == pytest.approx(4e-5)
+    w = knob("width_m", 0.06)
+    assert (w.domain.length_x_m, w.particles.count, w.gas.mesh.cells_x) == (0.06, 3000, 12)
+    assert knob("drag_law", "gidaspow").coupling.drag_law == "gidaspow"
+    slab = knob("dimension", "3d", slab_depth_diameters=3.0)
+    assert slab.domain.dimension == "3d" and slab.domain.z_boundary == "periodic"
+    assert slab.domain.depth_z_m == pytest.approx(3 * QUICK.particles.diameter_m)
+    assert slab.particles.count == 3 * QUICK.particles.count and slab.gas.mesh.cells_z == 1
+    back = KNOBS["dimension"].apply(slab, "2d", {})
+    assert back.domain.dimension == "2d" and back.domain.depth_z_m is None
+    assert back.particles.count == QUICK.particles.count
+    assert knob("window_s", 0.1) == QUICK
+
+
+def test_knobs_refuse_a_scene_without_the_section():
+    dry = load_scene(ROOT / "cases" / "settling")
+    k = KnobSpec(name="drag_law", values=("gidaspow",), reference="gidaspow")
+    with pytest.raises(StudyError, match=r"knobs.drag_law = 'gidaspow': knob drag_law needs a \[coupling\]"):
+        apply_knob(dry, k, "gidaspow", "s.toml")
+    soft = KnobSpec(name="stiffness_factor", values=(1e-9,), reference=1e-9)
+    hertz = load_scene(ROOT / "cases" / "bounce")
+    with pytest.raises(StudyError, match="knobs.stiffness_factor = 1e-09 gives an invalid scene"):
+        apply_knob(hertz, soft, 1e-9, "s.toml")
+
+
+@pytest.mark.parametrize("case", ["quickstart", "seed-2010", "binary-collision", "binary-collision/oblique.toml"])
+def test_scene_toml_round_trips(case):
+    sc = load_scene(ROOT / "cases" / case)
+    assert scene_from_dict(tomllib.loads(scene_toml(sc, "a\nheader"))) == sc
+
+
+def test_plan_is_the_reference_then_one_knob_at_a_time(tmp_path):
+    p = tmp_path / "study.toml"
+    p.write_text(f"""
+base = "{ROOT / 'cases' / 'quickstart'}"
+[overrides.time]
+duration_s = 0.3
+[[knobs]]
+name = "window_s"
+values = [0.05, 0.15]
+reference = 0.15
+[[knobs]]
+name = "dt_fraction"
+values = [0.1, 0.05, 0.2]
+reference = 0.05
+[[knobs]]
+name = "dem_steps_per_fluid_step"
+values = [10, 5]
+reference = 10
+""")
+    st = load_study(p)
+    ref = st.reference
+    # the reference: dt = t_c / 20 exactly with 10 DEM steps per fluid step
+    assert ref.time.dem_dt_s == pytest.approx(0.05 * contact_time_s(ref))
+    assert ref.coupling.dem_steps_per_fluid_step == 10
+    assert st.window_s == pytest.approx((0.15, 0.3))
+    points = plan(st)
+    assert [x.label for x in points] == [REFERENCE_ID, "window_s=0.05", "dt_fraction=0.1", "dt_fraction=0.2",
+                                         "dem_steps_per_fluid_step=5"]
+    assert len({x.id for x in points}) == len(points)
+    win = points[1]
+    assert not win.needs_run and win.window_s == pytest.approx((0.15, 0.2)) and win.scene.time == ref.time
+    dt = points[2].scene
+    assert dt.coupling.fluid_dt_s == pytest.approx(ref.coupling.fluid_dt_s)  # one knob moved, fluid step kept
+    assert dt.coupling.dem_steps_per_fluid_step == 5
+    steps = points[4].scene
+    assert steps.time.dem_dt_s == ref.time.dem_dt_s and steps.coupling.dem_steps_per_fluid_step == 5
+    assert all(math.isclose(x.scene.time.duration_s, 0.3) for x in points)
