@@ -6,7 +6,10 @@ Writes into ``<run_dir>/report/`` (or ``out``):
     profiles_*.csv      every profile of every binning with its bootstrap bands
     collision_levels*.csv, air_stress_faces.csv (coupled runs), series.csv
     fig03.png ... fig12.png, series.png, packing.png
+    findings.csv, findings.md   the seed paper's findings checked against these statistics
     report.html         the page
+
+``--findings-only`` recomputes just the findings from an existing stats.h5.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from ..errors import ResultReadError, SandstormError
 from ..stats import Options, analyse, load_run, sample_run
 from ..stats.pipeline import grid_for
 from ..stats.store import STORE_FILE, flatten, write_results
+from . import findings as fnd
 from .figures import make_figures, placeholder
 from .html import write_page
 from .tables import write_tables
@@ -117,7 +121,8 @@ def build_report(run_dir: Path, window: Optional[Sequence[float]] = None, bins: 
     if res_short is None:
         placeholder(out / "fig09.png", "Fig. 9 generalized collision stress, short window", short_error)
         figs = [f if f.number != "9" else type(f)(f.number, f.file, f.title, f.caption, True, short_error) for f in figs]
-    files += [f.file for f in figs] + ["report.html"]
+    found = fnd.evaluate(res, run.scene.particles.diameter_m, res_short)
+    files += [f.file for f in figs] + fnd.write_findings(found, res, out, run.scene.name) + ["report.html"]
     context = {
         "scene_name": run.scene.name,
         "description": run.scene.description,
@@ -133,17 +138,25 @@ def build_report(run_dir: Path, window: Optional[Sequence[float]] = None, bins: 
         "imposed": res["gas"]["imposed_pa"],
         "gas_reason": res["gas"].get("reason", ""),
         "figures": figs,
+        "findings": fnd.as_rows(found),
         "definitions": DEFINITIONS,
         "files": files,
         "parameters": _parameters(run.record),
     }
     write_page(out / "report.html", context)
-    return {"out": out, "result": res, "short": res_short, "figures": figs, "files": files}
+    return {"out": out, "result": res, "short": res_short, "figures": figs, "files": files, "findings": found}
 
 
-def main(run_dir, window=None, bins: int = 100, out=None) -> int:
+def main(run_dir, window=None, bins: int = 100, out=None, findings_only: bool = False) -> int:
     """Entry point for ``sandstorm report``; returns the exit code."""
     try:
+        if findings_only:
+            rdir = Path(out) if out is not None else Path(run_dir) / REPORT_DIR
+            found, res, name = fnd.from_store(rdir)
+            fnd.write_findings(found, res, rdir, name)
+            print(f"findings: {rdir / 'findings.md'} (report.html not re-rendered)")
+            print("\n".join(fnd.summary_lines(found)))
+            return 0
         rep = build_report(Path(run_dir), window, bins, out)
     except SandstormError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -160,6 +173,8 @@ def main(run_dir, window=None, bins: int = 100, out=None) -> int:
     for f in rep["figures"]:
         tag = f" (placeholder: {f.reason})" if f.placeholder else ""
         print(f"  {f.file}: Fig. {f.number} {f.title}{tag}")
+    print(f"findings: {rep['out'] / 'findings.md'}")
+    print("\n".join(fnd.summary_lines(rep["findings"])))
     return 0
 
 
@@ -169,8 +184,9 @@ def _argv_main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--window", nargs=2, type=float, metavar=("T0", "T1"))
     p.add_argument("--bins", type=int, default=100)
     p.add_argument("--out")
+    p.add_argument("--findings-only", action="store_true", help="only the findings table, from an existing stats.h5")
     a = p.parse_args(argv)
-    return main(a.run_dir, tuple(a.window) if a.window else None, a.bins, a.out)
+    return main(a.run_dir, tuple(a.window) if a.window else None, a.bins, a.out, a.findings_only)
 
 
 if __name__ == "__main__":

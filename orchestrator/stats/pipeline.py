@@ -357,6 +357,7 @@ def analyse(store_path: Path, run: RunData, window: Optional[Sequence[float]] = 
                 "method": "weighted least squares of ln q on h over bins with lower edge above the surface,"
                           f" >= {opts.min_fit_samples} samples and q > 0 (weights: sample counts)",
                 "ok": bool(f0.ok),
+                "min_samples": int(opts.min_fit_samples),
             }
         # stress balance
         if imposed is not None and "total_stress" in point:

@@ -176,3 +176,24 @@ def _write_tree(g: h5py.Group, tree: Mapping[str, Any]) -> None:
             g.attrs[k] = v
         else:
             g.attrs[k] = json.dumps(v, default=str)
+
+
+def read_results(h5: h5py.File, group: str) -> dict:
+    """The nested mapping :func:`write_results` wrote: datasets as arrays, attributes as scalars ("null" as None)."""
+    return _read_tree(h5[group])
+
+
+def _read_tree(g: h5py.Group) -> dict:
+    out: dict[str, Any] = {}
+    for k, v in g.attrs.items():
+        if isinstance(v, bytes):
+            v = v.decode()
+        if isinstance(v, str):
+            out[k] = None if v == "null" else v
+        elif isinstance(v, np.generic):
+            out[k] = v.item()
+        else:
+            out[k] = v
+    for k, v in g.items():
+        out[k] = _read_tree(v) if isinstance(v, h5py.Group) else v[()]
+    return out
