@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import sys
 from pathlib import Path
 from typing import Optional
@@ -15,6 +16,16 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__,
 
 
 INTERRUPTED = "interrupted: solver processes stopped, outputs written so far kept"
+
+
+def _terminate_as_interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
+def stop_on_sigterm() -> None:
+    """SIGTERM (kill, a batch system's time limit) stops a run as Ctrl-C does: solvers stopped,
+    outputs kept. SIGINT stays as the shell left it (ignored in background jobs)."""
+    signal.signal(signal.SIGTERM, _terminate_as_interrupt)
 
 
 def _fail(exc: SandstormError) -> None:
@@ -56,6 +67,7 @@ def run(
     from .run import run_scene
     from .summary import summary_lines
 
+    stop_on_sigterm()
     try:
         summary = run_scene(scene, out, dem, show_progress=progress, restart=restart)
     except SandstormError as exc:

@@ -18,7 +18,8 @@ class RunProgress:
     def __init__(self, label: str, dt_s: float, enabled: Optional[bool] = None, extra=None):
         self.label = label
         self.dt_s = dt_s
-        self.enabled = sys.stderr.isatty() if enabled is None else enabled
+        # a live bar needs a terminal; anywhere else (a log file, nohup) a line every 10 s
+        self.enabled = (sys.stderr.isatty() if enabled is None else enabled) and sys.stderr.isatty()
         self.start = time.perf_counter()
         self.extra = extra
         self._progress: Optional[Progress] = None

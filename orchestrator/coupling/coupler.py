@@ -126,6 +126,7 @@ def run_coupled(
     peer.write_input()
     watch = Watchdog(scene, run_dir, mesh=mesh, gas_log=gas.log_file)
     dt_f = c.fluid_dt_s
+    two_d = scene.domain.dimension == "2d"
     rows: list[tuple[float, float]] = []
     worst = 0.0
     bounded_max = 0
@@ -145,7 +146,7 @@ def run_coupled(
         timing.startup_s = time.perf_counter() - t_start
         watch.check_particles(n0, n0 * dt_f, ids, x, v, solver=_dem_label(peer), log_file=_dem_log(peer))
         watch.check_gas(n0, n0 * dt_f, state, log_file=gas.log_file)
-        u = state.U
+        u = in_plane(state.U, two_d)
         if resumed is None:
             rows.append((0.0, transport_rate(scene, v)))
         concurrent = c.schedule == "concurrent"
@@ -167,14 +168,14 @@ def run_coupled(
                 x, v = peer.receive(n)
                 t4 = time.perf_counter()
                 watch.check_gas(n, t_n, state, log_file=gas.log_file)
-                u = state.U
+                u = in_plane(state.U, two_d)
                 if c.two_way:
                     carry = lag_carry(feed, force, u, gas_cfg.density_kg_m3, volumes, carry)
             else:
                 t1 = time.perf_counter()
                 state = gas.step(feed.alpha, feed.ksl, feed.source)
                 watch.check_gas(n, t_n, state, log_file=gas.log_file)
-                u = state.U
+                u = in_plane(state.U, two_d)
                 t2 = time.perf_counter()
                 force = particle_force(feed, u)
                 watch.check_forces(n, t_n, ids, force)
@@ -229,6 +230,16 @@ def run_coupled(
         bounded_cells_max=bounded_max,
         watchdog=watch_report,
     )
+
+
+def in_plane(u_cells: np.ndarray, two_d: bool) -> np.ndarray:
+    """The gas velocity the particles feel: in 2D without its z component, so no round-off of
+    the gas can push a grain out of the plane (an out-of-plane seed grows: a sheared layer buckles)."""
+    if not two_d:
+        return u_cells
+    out = np.array(u_cells, dtype=float)
+    out[:, 2] = 0.0
+    return out
 
 
 def _write_checkpoint(scene: Scene, run_dir: Path, dem: str, n: int, peer, gas_case: Path, carry: np.ndarray,

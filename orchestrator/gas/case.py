@@ -76,6 +76,8 @@ class CaseOptions:
     application: str = "sandFoam"
     start_time: str = "0"
     """time directory the solver starts from (a restart: the checkpoint's)"""
+    write_precision: int = 17
+    """significant digits of written fields: 17 reads back the solver's exact numbers (restarts)"""
     k_epsilon: KEpsilonCoeffs = field(default_factory=KEpsilonCoeffs)
     solver: SolverControls = field(default_factory=SolverControls)
 
@@ -258,6 +260,7 @@ def case_context(scene: Scene, options: CaseOptions) -> dict:
         "delta_t": num(options.delta_t),
         "end_time": num(options.end_time),
         "start_time": options.start_time,
+        "write_precision": options.write_precision,
         "write_interval": num(options.write_interval),
         "log_interval": options.log_interval,
         "solver": {

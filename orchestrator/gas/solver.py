@@ -18,7 +18,7 @@ from __future__ import annotations
 import os
 import subprocess
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Mapping, Optional, Sequence
 
@@ -33,8 +33,12 @@ from .mesh import BlockMesh, block_mesh
 from .profile import OpenFOAMProfile
 
 CASE_DIR = "gas"
+CONTROL_DICT = "system/controlDict"
 EXCHANGE_DIR = "exchange"
 START_TIMEOUT_S = 120.0
+MESH_WRITE_PRECISION = 12
+"""blockMesh's digits: 17 would keep the round-off of its grading, tilting the faces of a 2D
+mesh by ~1e-19 and giving the gas an out-of-plane velocity; 12 rounds it away."""
 
 
 @dataclass(frozen=True)
@@ -170,12 +174,16 @@ class GasSolver:
         """Render the case into run_dir/gas and mesh it (log.blockMesh). Returns the case dir."""
         case = self.case_dir(run_dir)
         case.mkdir(parents=True, exist_ok=True)
-        write_case(render_case(self.scene, self.options, fields=self.fields), case)
+        files = render_case(self.scene, self.options, fields=self.fields)
+        mesh_options = replace(self.options, write_precision=MESH_WRITE_PRECISION)
+        write_case({**files, CONTROL_DICT: render_case(self.scene, mesh_options, fields=self.fields)[CONTROL_DICT]},
+                   case)
         self.case = case
         self.run_tool("blockMesh", [])
         owner = case / "constant" / "polyMesh" / "owner"
         if not owner.is_file():
             raise SolverFailed("blockMesh", "no mesh was written", run_dir=case, log_file=case / "log.blockMesh")
+        write_case({CONTROL_DICT: files[CONTROL_DICT]}, case)
         return case
 
     def run_tool(self, tool: str, args: Sequence[str], *, log_name: Optional[str] = None) -> float:

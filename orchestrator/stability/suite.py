@@ -37,7 +37,7 @@ import numpy as np
 from ..errors import SandstormError
 from ..preflight import preflight
 from ..scene import Scene, scene_from_dict
-from ..watchdog import Watchdog, elastic_energy_j, initial_overlap_findings, max_overlap_fraction
+from ..watchdog import Watchdog, elastic_energy_j, max_overlap_fraction
 from .cases import CASES, Case, case_by_name
 from .toml import to_toml
 
@@ -75,9 +75,8 @@ HEADER = ["case", "verdict", "max |v| m/s", "E ratio", "lost", "max ovl/d", "mom
 
 
 def refusal(scene: Scene) -> list:
-    """Error findings that refuse a scene: the pre-flight plus the initial-overlap check."""
-    found = preflight(scene) + initial_overlap_findings(scene)
-    return [f for f in found if f.level == "error"]
+    """Error findings that refuse a scene: the pre-flight (which includes the initial-overlap check)."""
+    return [f for f in preflight(scene) if f.level == "error"]
 
 
 def run_case(case: Case, out_dir: Path, dem: str = "liggghts") -> CaseResult:

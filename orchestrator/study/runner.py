@@ -3,8 +3,8 @@
 Each point's directory holds ``scene.toml`` (the derived scene), ``log.txt`` (everything
 the run printed), ``run/`` (the run directory) and ``result.json`` (status, wall and CPU
 time). A failing point is recorded with its log tail and the sweep goes on. Ctrl-C (or
-SIGTERM) stops every running point: SIGINT first, which makes ``sandstorm run`` stop its
-solvers and keep its outputs, then SIGKILL for whatever is left of the point's process
+SIGTERM) stops every running point: SIGTERM first, which makes ``sandstorm run`` stop its
+solvers and keep its outputs (a background job ignores SIGINT), then SIGKILL for whatever is left of the point's process
 group and of the solvers it listed in ``run/pids.json``; nothing outlives the sweep.
 
 CPU time comes from ``wait4`` (the run and every solver it waited for): on a loaded machine
@@ -149,9 +149,9 @@ def _raise_interrupt(signum, frame):
 
 
 def _stop_all(live: dict[int, _Live], study_dir: Path, results: dict[str, PointRun]) -> None:
-    """SIGINT each running point, wait, then SIGKILL its group and the solvers it listed."""
+    """SIGTERM each running point, wait, then SIGKILL its group and the solvers it listed."""
     for pid in live:
-        _signal(pid, signal.SIGINT)
+        _signal(pid, signal.SIGTERM)
     deadline = time.perf_counter() + STOP_GRACE_S
     while live and time.perf_counter() < deadline:
         for pid in list(live):
