@@ -10,7 +10,7 @@ Per fluid step n (dt_f = dem_steps_per_fluid_step x dt_DEM):
 
 Both codes therefore see the same exchange whichever DEM is used. The live sand
 transport rate Q(t) = sum m_p u_p,x / (L_x depth) is shown in the progress line and
-written to ``transport.csv``.
+written to ``transport.csv`` (rewritten, atomically, at every particle output).
 
 The watchdog (``orchestrator.watchdog``) checks every exchanged state: particle states
 (finite, count, box, speed bound), void fraction (bounded cells counted), drag forces
@@ -110,6 +110,8 @@ def run_coupled(
     k = c.dem_steps_per_fluid_step
     thermo_s = scene.output.thermo_interval_s or scene.output.particles_interval_s / 10.0
     q_every = max(1, int(round(thermo_s / c.fluid_dt_s)))
+    # transport.csv is rewritten at every particle output: a long run's Q(t) can be watched
+    csv_every = max(1, int(round(scene.output.particles_interval_s / c.fluid_dt_s)))
     # a run cut short by max_fluid_steps (benchmarks) writes no checkpoints
     ck_every = checkpoint.checkpoint_steps(scene) if max_fluid_steps is None else -1
     timing = CouplingTiming()
@@ -198,6 +200,8 @@ def run_coupled(
                 rows.append((t_n, q))
                 if live is not None:
                     live["Q"] = q
+            if n % csv_every == 0:
+                _write_transport(run_dir, np.array(rows))
             if ck_every >= 0 and (n == n_fluid or (ck_every and n % ck_every == 0)):
                 _write_checkpoint(scene, run_dir, dem, n, peer, gas.case, carry, rows, worst, bounded_max)
             if progress is not None:

@@ -39,7 +39,7 @@ from ..preflight import preflight
 from ..scene import Scene, scene_from_dict
 from ..watchdog import Watchdog, elastic_energy_j, max_overlap_fraction
 from .cases import CASES, Case, case_by_name
-from .toml import to_toml
+from ..scene.tomlfile import to_toml
 
 ENERGY_TOLERANCE = 0.01
 """Allowed excess of the energy ratio over 1 (integration error of a resolved contact)."""

@@ -3,7 +3,6 @@
     spec       STUDY.toml: base scene, overrides, knobs with values and a reference, statistics
     knobs      each knob: a value -> a scene derived from the reference scene
     plan       the sweep points (the reference, then one knob moved at a time)
-    scenefile  a scene written back as TOML (each point reproducible with ``sandstorm run``)
     runner     the points as ``sandstorm run`` subprocesses, up to ``jobs`` at once
     metrics    the quantities of interest of a run, with uncertainties
     table      errors against the reference, cost, the printed table and the CSV

@@ -25,7 +25,7 @@ from typing import Callable, Optional, Sequence
 
 from ..errors import last_lines
 from .plan import Point
-from .scenefile import scene_toml
+from ..scene.tomlfile import scene_toml
 
 SCENE_FILE = "scene.toml"
 LOG_FILE = "log.txt"

@@ -31,7 +31,7 @@ from orchestrator.coupling.coupler import run_coupled
 from orchestrator.errors import RestartError
 from orchestrator.output.particles import iter_particles
 from orchestrator.scene import scene_from_dict
-from orchestrator.stability.toml import to_toml
+from orchestrator.scene.tomlfile import to_toml
 
 from ..conftest import case_dict
 

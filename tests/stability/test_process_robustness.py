@@ -22,7 +22,7 @@ import numpy as np
 
 from orchestrator.output.particles import iter_particles
 from orchestrator.process import pid_alive as alive
-from orchestrator.stability.toml import to_toml
+from orchestrator.scene.tomlfile import to_toml
 
 from .scenes import bed
 

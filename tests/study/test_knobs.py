@@ -13,7 +13,7 @@ from orchestrator.errors import StudyError
 from orchestrator.scene import load_scene, scene_from_dict
 from orchestrator.study.knobs import KNOBS, contact_time_s, derive
 from orchestrator.study.plan import REFERENCE_ID, plan
-from orchestrator.study.scenefile import scene_toml
+from orchestrator.scene.tomlfile import scene_toml
 from orchestrator.study.spec import KnobSpec, apply_knob, load_study
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -1,7 +1,7 @@
 """A small TOML writer for scene dicts (tables, arrays of tables, numbers, strings, booleans, lists).
 
-Each case's run directory gets its scene as ``scene.toml``, so a case can be rerun by hand
-with ``sandstorm run <dir>/scene.toml``.
+Derived scenes (stability cases, study points) are written next to their runs as
+``scene.toml``, so each can be rerun by hand with ``sandstorm run <dir>/scene.toml``.
 """
 
 from __future__ import annotations
@@ -44,3 +44,10 @@ def to_toml(data: dict, prefix: str = "") -> str:
         for item in items:
             out += f"\n[[{name}]]\n" + to_toml(item, name + ".")
     return out
+
+
+def scene_toml(scene, header: str = "") -> str:
+    """TOML text that loads back to ``scene`` (fields left at None are omitted), after a
+    ``#`` comment of ``header``."""
+    comment = "".join(f"# {ln}\n" for ln in header.splitlines())
+    return comment + to_toml(scene.model_dump(mode="json", exclude_none=True))
