@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+import signal
 import tomllib
 from pathlib import Path
 
@@ -18,6 +19,12 @@ def liggghts_binary() -> str:
     if path is None:
         pytest.fail("LIGGGHTS is not installed (run `make setup`); solver tests must not be skipped")
     return path
+
+
+def as_foreground() -> None:
+    """Popen preexec_fn: the child takes Ctrl-C as a foreground program does. A test runner
+    started as a background job ignores SIGINT, and exec would pass that on to the child."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def case_dict(name: str) -> dict:

@@ -24,6 +24,7 @@ from orchestrator.output.particles import iter_particles
 from orchestrator.process import pid_alive as alive
 from orchestrator.scene.tomlfile import to_toml
 
+from ..conftest import as_foreground
 from .scenes import bed
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -56,6 +57,7 @@ def start_run(tmp_path: Path, dem: str = "liggghts"):
         [sys.executable, "-m", "orchestrator.cli", "run", str(scene), "--out", str(run_dir), "--dem", dem,
          "--no-progress"],
         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+        preexec_fn=as_foreground,
     )
     pids_file = run_dir / "pids.json"
     deadline = time.monotonic() + 120

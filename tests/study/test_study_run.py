@@ -15,6 +15,8 @@ import pytest
 from orchestrator.process import pid_alive
 from orchestrator.scene import load_scene
 
+from ..conftest import as_foreground
+
 ROOT = Path(__file__).resolve().parents[2]
 
 TINY = """
@@ -100,7 +102,8 @@ def test_ctrl_c_stops_every_point_and_solver(tmp_path, liggghts_binary):
                      .replace("duration_s = 0.02", "duration_s = 0.5"))
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "study", str(study), "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=tmp_path)
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=tmp_path,
+                            preexec_fn=as_foreground)
     try:
         deadline = time.monotonic() + 120
         while len(list(out.glob("*/run/pids.json"))) < 2 and time.monotonic() < deadline:
