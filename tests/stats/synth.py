@@ -74,3 +74,21 @@ def write_run(run_dir: Path, scene_d: dict, frames, contact_frames=(), dt=None) 
     for c in contact_frames:
         write_contacts(run_dir / "post" / f"contacts_{c.step}.txt", c, box)
     return run_dir
+
+
+def write_saltation_run(run_dir: Path, seed: int, length=0.02, height=0.1, bed_top=0.002, decay_m=0.008,
+                        speed_m_s=3.0, grains=2500, snapshots=30) -> float:
+    """A resting lattice bed under an exponential saltation layer of ``grains`` moving at
+    ``speed_m_s``, one snapshot per 0.01 s. Returns the height where the layer starts."""
+    rng = np.random.default_rng(seed)
+    bed = lattice_bed(length, bed_top)
+    y_b = bed[:, 1].max() + D / 2
+    frames = []
+    for s in range(snapshots):
+        y = y_b + rng.exponential(decay_m, grains)
+        y = y[y < height]
+        salt = np.column_stack([rng.uniform(0, length, y.size), y, np.zeros(y.size)])
+        vel = np.column_stack([np.full(y.size, speed_m_s), rng.normal(0, 0.2, y.size), np.zeros(y.size)])
+        frames.append(frame(1000 * s, np.vstack([bed, salt]), np.vstack([np.zeros_like(bed), vel])))
+    write_run(run_dir, scene_dict(length, height, duration=snapshots * 0.01), frames)
+    return y_b

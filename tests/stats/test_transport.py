@@ -9,7 +9,7 @@ from orchestrator.stats import Options, analyse, load_run, sample_run
 from orchestrator.stats.pipeline import grid_for
 from orchestrator.stats.transport import fit_exponential
 
-from .synth import D, MASS, frame, lattice_bed, scene_dict, write_run
+from .synth import D, MASS, write_saltation_run
 
 L, H = 0.02, 0.1
 BED_TOP = 0.002
@@ -22,17 +22,7 @@ SNAPS = 30
 @pytest.fixture(scope="module")
 def flux_run(tmp_path_factory):
     d = tmp_path_factory.mktemp("flux")
-    rng = np.random.default_rng(7)
-    bed = lattice_bed(L, BED_TOP)
-    y_b = bed[:, 1].max() + D / 2  # the saltation layer starts at the top of the bed
-    frames = []
-    for s in range(SNAPS):
-        y = y_b + rng.exponential(LAM, NSALT)
-        y = y[y < H]
-        salt = np.column_stack([rng.uniform(0, L, y.size), y, np.zeros(y.size)])
-        vel = np.column_stack([np.full(y.size, U), rng.normal(0, 0.2, y.size), np.zeros(y.size)])
-        frames.append(frame(1000 * s, np.vstack([bed, salt]), np.vstack([np.zeros_like(bed), vel])))
-    write_run(d, scene_dict(L, H, duration=SNAPS * 0.01), frames)
+    y_b = write_saltation_run(d, 7, L, H, BED_TOP, LAM, U, NSALT, SNAPS)
     run = load_run(d)
     opts = Options(bins=100, replicates=400)
     sample_run(run, d / "stats.h5", grid_for(run, opts))

@@ -11,7 +11,7 @@ from orchestrator.study.metrics import Estimate, RunMetrics, series_mean
 from orchestrator.study.pareto import pareto_front
 from orchestrator.study.table import error_of
 
-from ..stats.synth import D, MASS, frame, lattice_bed, scene_dict, write_run
+from ..stats.synth import D, MASS, frame, lattice_bed, scene_dict, write_run, write_saltation_run
 
 L, H = 0.02, 0.1
 BED_TOP = 0.002
@@ -25,17 +25,7 @@ SNAPS = 30
 def salt_metrics(tmp_path_factory):
     """A resting lattice bed under an exponential saltation layer moving at U."""
     d = tmp_path_factory.mktemp("salt")
-    rng = np.random.default_rng(11)
-    bed = lattice_bed(L, BED_TOP)
-    y_b = bed[:, 1].max() + D / 2
-    frames = []
-    for s in range(SNAPS):
-        y = y_b + rng.exponential(LAM, NSALT)
-        y = y[y < H]
-        salt = np.column_stack([rng.uniform(0, L, y.size), y, np.zeros(y.size)])
-        vel = np.column_stack([np.full(y.size, U), rng.normal(0, 0.2, y.size), np.zeros(y.size)])
-        frames.append(frame(1000 * s, np.vstack([bed, salt]), np.vstack([np.zeros_like(bed), vel])))
-    write_run(d / "run", scene_dict(L, H, duration=SNAPS * 0.01), frames)
+    write_saltation_run(d / "run", 11, L, H, BED_TOP, LAM, U, NSALT, SNAPS)
     rm = RunMetrics(d / "run", d, bins=100, replicates=200)
     return rm.at((0.0, 0.3))
 
