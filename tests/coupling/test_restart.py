@@ -209,3 +209,23 @@ def test_restart_cli_on_a_missing_run_dir(tmp_path):
     p = _cli(["run", str(scene_file), "--out", str(tmp_path / "nothing"), "--restart"], tmp_path)
     out, err = p.communicate(timeout=120)
     assert p.returncode != 0 and "does not exist" in err and "Traceback" not in err
+
+
+def test_concurrent_schedule_restart_repeats_too(tmp_path):
+    """The concurrent schedule carries the lag's momentum to the next step: the carry is saved."""
+    def concurrent(duration_s):
+        data = scene_data(duration_s)
+        data["coupling"]["schedule"] = "concurrent"
+        return scene_from_dict(data)
+
+    whole, broken = tmp_path / "whole", tmp_path / "broken"
+    whole.mkdir()
+    broken.mkdir()
+    r_whole = run_coupled(concurrent(END_S), whole, "reference")
+    run_coupled(concurrent(BREAK_S), broken, "reference")
+    r_broken = run_coupled(concurrent(END_S), broken, "reference", restart=True)
+    a, b = frames(whole), frames(broken)
+    assert sorted(a) == sorted(b)
+    for step in a:
+        assert np.array_equal(a[step].velocity_m_s, b[step].velocity_m_s), step
+    assert np.array_equal(r_whole.transport, r_broken.transport)
