@@ -15,6 +15,11 @@ class SandstormError(Exception):
 
     exit_code = 1
 
+    def add_detail(self, line: str) -> None:
+        """Append an indented line to the message (e.g. what the clean-up after the failure did)."""
+        if line:
+            self.args = (f"{self}\n  {line}",)
+
 
 class SceneError(SandstormError):
     """A scene file is missing, unreadable or holds a bad value.

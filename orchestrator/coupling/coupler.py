@@ -39,7 +39,8 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from ..errors import SolverFailed
+from ..errors import SandstormError, SolverFailed
+from ..output.incomplete import aside_note, set_aside_incomplete
 from ..rundir import write_atomic
 from ..scene import Scene
 from ..watchdog import Watchdog, WatchdogReport
@@ -214,6 +215,11 @@ def run_coupled(
         _write_transport(run_dir, np.array(rows) if rows else np.zeros((0, 2)))
         _write_failure(run_dir, exc, n, n * dt_f)
         _stop_quietly(peer, gas)
+        note = aside_note(set_aside_incomplete(run_dir))
+        if note:
+            _write_failure(run_dir, exc, n, n * dt_f, note)
+            if isinstance(exc, SandstormError):
+                exc.add_detail(note)
         raise
     finally:
         peer.close()
@@ -298,10 +304,11 @@ def _remove_pids(run_dir: Path) -> None:
         pass
 
 
-def _write_failure(run_dir: Path, exc: BaseException, step: int, t: float) -> None:
+def _write_failure(run_dir: Path, exc: BaseException, step: int, t: float, note: str = "") -> None:
     what = "interrupted (Ctrl-C)" if isinstance(exc, KeyboardInterrupt) else f"{type(exc).__name__}: {exc}"
+    extra = f"{note}\n" if note else ""
     try:
-        write_atomic(Path(run_dir) / FAILURE_FILE, f"stopped at fluid step {step} (t = {t:.6g} s)\n{what}\n")
+        write_atomic(Path(run_dir) / FAILURE_FILE, f"stopped at fluid step {step} (t = {t:.6g} s)\n{what}\n{extra}")
     except OSError:
         pass
 

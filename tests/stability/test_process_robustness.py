@@ -5,7 +5,8 @@ waits for the run's ``pids.json`` (the coupler writes it once both solvers are u
 the coupler, sandFoam and the DEM process), lets the run advance, then signals one process
 and checks: the coupler exits within 10 s; its message names the solver and quotes the
 last lines of that solver's log; no solver process is left (``/proc/<pid>``); the outputs
-written so far are readable (transport.csv, every VTK snapshot, failure.txt).
+written so far are readable (transport.csv, every VTK snapshot, failure.txt); a snapshot the
+solver was still writing is moved to post/incomplete/ and named in failure.txt.
 """
 
 from __future__ import annotations
@@ -70,9 +71,9 @@ def start_run(tmp_path: Path, dem: str = "liggghts"):
         time.sleep(0.05)
     pids = json.loads(pids_file.read_text())
     assert pids["coupler"] == proc.pid
-    # let it advance past a few snapshots
+    # let it advance past a few snapshots (the newest may still be being written when we kill)
     post = run_dir / "post"
-    while len(list(post.glob("particles_*.vtp"))) < 3:
+    while len(list(post.glob("particles_*.vtp"))) < 5:
         assert proc.poll() is None, proc.communicate()
         assert time.monotonic() < deadline, "no snapshots within 120 s"
         time.sleep(0.05)
@@ -102,17 +103,27 @@ def assert_clean(run_dir: Path, pids: dict) -> None:
     assert rows.shape[0] >= 2 and rows.shape[1] == 2 and np.isfinite(rows).all()
     frames = list(iter_particles(run_dir))
     assert len(frames) >= 3 and all(f.count == 150 for f in frames)
-    assert (run_dir / "failure.txt").read_text().startswith("stopped at fluid step ")
+    failure = (run_dir / "failure.txt").read_text()
+    assert failure.startswith("stopped at fluid step ")
+    aside = sorted((run_dir / "post" / "incomplete").glob("*")) if (run_dir / "post" / "incomplete").is_dir() else []
+    print(f"MEASURED: {len(aside)} snapshot(s) set aside as incomplete")
+    for path in aside:  # a snapshot the solver was writing when it died is out of the series and named
+        assert f"post/incomplete/{path.name}" in failure
 
 
 def test_liggghts_worker_killed(tmp_path, liggghts_binary):
     proc, run_dir, pids = start_run(tmp_path)
+    # what a kill during a write leaves (too rare to provoke on purpose): a truncated snapshot
+    cut = run_dir / "post" / "particles_100.vtp"
+    cut.write_bytes(cut.read_bytes()[:20000])
     os.kill(pids["dem"], signal.SIGKILL)
     took, out, err = wait_exit(proc)
     print(f"MEASURED: coupler stopped {took:.2f} s after kill -9 of the LIGGGHTS worker")
     assert proc.returncode == 4, err
     assert "LIGGGHTS failed: the LIGGGHTS worker" in err and "was killed by signal 9 (SIGKILL)" in err
     assert "last lines of log.liggghts:" in err
+    assert "set aside" in err and "post/incomplete/particles_100.vtp" in err
+    assert (run_dir / "post" / "incomplete" / "particles_100.vtp").stat().st_size == 20000
     assert_clean(run_dir, pids)
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Optional
 
 from ...errors import SolverFailed
+from ...output.incomplete import aside_note, set_aside_incomplete
 from ...placement import initial_state
 from ...process import ManagedProcess
 from ...scene import Scene
@@ -40,16 +41,20 @@ class LiggghtsSolver(DemSolver):
         cmd = self.command()
         total = self.scene.time.steps
         t0 = time.perf_counter()
-        with open(log, "wb") as out:
-            proc = ManagedProcess(cmd, cwd=run_dir, stdout=out, env=self.profile.environment(), name="LIGGGHTS")
-            with proc:
-                watcher = ThermoWatcher(log)
-                while proc.poll() is None:
-                    time.sleep(0.25)
-                    step = watcher.latest_step()
-                    if progress and step is not None:
-                        progress(step, total)
-                rc = proc.returncode
+        try:
+            with open(log, "wb") as out:
+                proc = ManagedProcess(cmd, cwd=run_dir, stdout=out, env=self.profile.environment(), name="LIGGGHTS")
+                with proc:
+                    watcher = ThermoWatcher(log)
+                    while proc.poll() is None:
+                        time.sleep(0.25)
+                        step = watcher.latest_step()
+                        if progress and step is not None:
+                            progress(step, total)
+                    rc = proc.returncode
+        except KeyboardInterrupt:
+            set_aside_incomplete(run_dir)
+            raise
         wall = time.perf_counter() - t0
         text = log.read_text(errors="replace")
         errors = ERROR_RE.findall(text)
@@ -57,7 +62,9 @@ class LiggghtsSolver(DemSolver):
             reason = errors[0] if errors else f"exit code {rc}"
             if "Lost atoms" in reason:
                 reason = f"particles were lost: {reason} (a particle left the box or the contacts blew up)"
-            raise SolverFailed("LIGGGHTS", reason, command=cmd, run_dir=run_dir, log_file=log)
+            exc = SolverFailed("LIGGGHTS", reason, command=cmd, run_dir=run_dir, log_file=log)
+            exc.add_detail(aside_note(set_aside_incomplete(run_dir)))
+            raise exc
         final = ThermoWatcher(log).latest_step()
         if final != total:
             raise SolverFailed(
