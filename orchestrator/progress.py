@@ -27,9 +27,12 @@ class RunProgress:
         self._last_print = 0.0
         self._shown = False
         self._finished = False
+        self._first: Optional[int] = None  # steps done at the first call (a restart starts late)
 
     def __call__(self, done: int, total: int) -> None:
         now = time.perf_counter()
+        if self._first is None:
+            self._first = done
         if now - self.start < SHOW_AFTER_S and not self._shown:
             return
         if done >= total and self._finished:
@@ -51,19 +54,26 @@ class RunProgress:
                 )
                 self._progress.start()
                 self._task = self._progress.add_task(
-                    self.label, total=total, t=0.0, t_end=total * self.dt_s, extra=""
+                    self.label, total=total, completed=self._first, t=0.0, t_end=total * self.dt_s, extra=""
                 )
             self._progress.update(self._task, completed=done, t=done * self.dt_s, extra=self._extra())
         elif now - self._last_print > 10.0 or done >= total:
             self._last_print = now
             elapsed = now - self.start
-            eta = elapsed * (total - done) / done if done else float("nan")
             print(
                 f"[{self.label}] t = {done * self.dt_s:.4g} / {total * self.dt_s:.4g} s"
-                f" ({100.0 * done / max(total, 1):.0f}%), elapsed {elapsed:.0f} s, ETA {eta:.0f} s {self._extra()}",
+                f" ({100.0 * done / max(total, 1):.0f}%), elapsed {clock(elapsed)},"
+                f" ETA {self.eta(done, total, elapsed)} {self._extra()}",
                 file=sys.stderr,
                 flush=True,
             )
+
+    def eta(self, done: int, total: int, elapsed_s: float) -> str:
+        """Time left at the pace of this run so far (from where it started, for a restart)."""
+        gained = done - (self._first or 0)
+        if gained <= 0 or elapsed_s <= 0:
+            return "unknown"
+        return clock(elapsed_s * (total - done) / gained)
 
     def _extra(self) -> str:
         return self.extra() if self.extra else ""
@@ -78,3 +88,13 @@ class RunProgress:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def clock(seconds: float) -> str:
+    """Seconds as ``42 s``, ``12 min 5 s`` or ``3 h 20 min``."""
+    s = int(round(seconds))
+    if s < 60:
+        return f"{s} s"
+    if s < 3600:
+        return f"{s // 60} min {s % 60} s"
+    return f"{s // 3600} h {s % 3600 // 60} min"

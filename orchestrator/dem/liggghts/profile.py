@@ -62,7 +62,7 @@ class LiggghtsProfile:
 @lru_cache(maxsize=4)
 def _version(exe: str) -> str:
     try:
-        out = subprocess.run([exe, "-h"], capture_output=True, text=True, timeout=30).stdout
+        out = subprocess.run([exe, "-log", "none", "-h"], capture_output=True, text=True, timeout=30).stdout
     except (OSError, subprocess.TimeoutExpired):
         return "unknown"
     m = re.search(r"LIGGGHTS \(Version ([^)]*)\)", out) or re.search(r"Version\s+(\S+)", out)
