@@ -86,6 +86,19 @@ class ManagedProcess:
         self.stop()
 
 
+def exit_text(rc: Optional[int]) -> str:
+    """'exited with code 2' or 'was killed by signal 9 (SIGKILL)' for a Popen return code."""
+    if rc is None:
+        return "stopped answering"
+    if rc < 0:
+        try:
+            name = signal.Signals(-rc).name
+        except ValueError:
+            name = "?"
+        return f"was killed by signal {-rc} ({name})"
+    return f"exited with code {rc}"
+
+
 def pid_alive(pid: int) -> bool:
     """True if the process exists and is not a zombie (from /proc; no psutil)."""
     try:

@@ -21,7 +21,7 @@ from ..dem.liggghts.deck import render_deck, steps_every
 from ..errors import SolverFailed, last_lines
 from ..output.contacts import write_contacts
 from ..output.particles import POST_DIR, write_particles
-from ..process import ManagedProcess
+from ..process import ManagedProcess, exit_text
 from ..scene import Scene
 from .dem_exchange import DemExchange, restart_file_name
 
@@ -99,7 +99,7 @@ class LiggghtsPeer:
         if outcome != "ready":
             rc = self.proc.poll() if self.proc else None
             t = step * self.scene.coupling.fluid_dt_s
-            reason = (f"the LIGGGHTS worker (pid {self.proc.pid}) {_exit_text(rc)} during fluid step {step}"
+            reason = (f"the LIGGGHTS worker (pid {self.proc.pid}) {exit_text(rc)} during fluid step {step}"
                       f" (t = {t:.6g} s)" if outcome == "dead"
                       else f"no state for fluid step {step} (t = {t:.6g} s) within {self.timeout_s:g} s")
             if self._log is not None:
@@ -235,20 +235,6 @@ class ReferencePeer:
             self._log.close()
             self._log = None
 
-
-def _exit_text(rc) -> str:
-    """'exited with code 2' or 'was killed by signal 9 (SIGKILL)'."""
-    if rc is None:
-        return "stopped answering"
-    if rc < 0:
-        import signal
-
-        try:
-            name = signal.Signals(-rc).name
-        except ValueError:
-            name = "?"
-        return f"was killed by signal {-rc} ({name})"
-    return f"exited with code {rc}"
 
 
 def _output_boundaries(start: int, end: int, *everies: int) -> list[int]:

@@ -173,3 +173,51 @@ def test_coupler_killed_solvers_exit_by_themselves(tmp_path, liggghts_binary):
     for n in left:
         os.kill(pids[n], signal.SIGKILL)
     assert not left, f"still running {STOP_WITHIN_S} s after the coupler died: {left}"
+
+
+def children(pid: int) -> list[int]:
+    """Direct child processes of ``pid`` (from /proc)."""
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                out.append(int(d.name))
+    return out
+
+
+def test_dry_liggghts_killed(tmp_path, liggghts_binary):
+    """A gas-free run: LIGGGHTS killed mid-run fails with its log, and a truncated snapshot is set aside."""
+    data = bed("dry", duration=2.0)
+    for key in ("gas", "coupling"):
+        data.pop(key)
+    scene = tmp_path / "scene.toml"
+    scene.write_text(to_toml(data))
+    run_dir = tmp_path / "run"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "orchestrator.cli", "run", str(scene), "--out", str(run_dir), "--no-progress"],
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env=dict(os.environ, PYTHONPATH=str(ROOT)), preexec_fn=as_foreground,
+    )
+    deadline = time.monotonic() + 120
+    while len(list((run_dir / "post").glob("particles_*.vtp"))) < 4:
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "no snapshots within 120 s"
+        time.sleep(0.05)
+    solver = children(proc.pid)
+    assert len(solver) == 1, solver
+    cut = run_dir / "post" / "particles_100.vtp"
+    cut.write_bytes(cut.read_bytes()[:20000])
+    os.kill(solver[0], signal.SIGKILL)
+    took, out, err = wait_exit(proc)
+    print(f"MEASURED: the run stopped {took:.2f} s after kill -9 of LIGGGHTS")
+    assert proc.returncode == 4, err
+    assert "LIGGGHTS failed: LIGGGHTS was killed by signal 9 (SIGKILL)" in err
+    assert "last lines of log.liggghts:" in err and "Step" in err  # the log up to its last line (line-buffered)
+    assert "post/incomplete/particles_100.vtp" in err
+    assert not alive(solver[0])
+    frames = list(iter_particles(run_dir))
+    assert len(frames) >= 2 and all(f.count == 150 for f in frames)

@@ -40,14 +40,20 @@ class LiggghtsProfile:
         return path
 
     def command(self, *args: str) -> list[str]:
-        """The argv that runs LIGGGHTS with ``args``; a single rank runs without a launcher."""
+        """The argv that runs LIGGGHTS with ``args``; a single rank runs without a launcher.
+
+        LIGGGHTS' output to a file is block-buffered (``thermo_modify flush`` does not reach
+        it), so a LIGGGHTS that is killed would lose the last few kilobytes of its log; it runs
+        under ``stdbuf -oL`` (line-buffered) when coreutils' stdbuf is there.
+        """
         exe = self.resolved_binary()
+        line = ["stdbuf", "-oL"] if shutil.which("stdbuf") else []
         if self.mpi_ranks == 1:
-            return [exe, *args]
+            return [*line, exe, *args]
         launcher = list(self.mpi_launcher) + ["-np", str(self.mpi_ranks)]
         if os.geteuid() == 0:
             launcher.append("--allow-run-as-root")
-        return [*launcher, exe, *args]
+        return [*launcher, *line, exe, *args]
 
     def environment(self) -> dict[str, str]:
         env = dict(os.environ)

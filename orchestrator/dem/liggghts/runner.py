@@ -10,7 +10,7 @@ from typing import Optional
 from ...errors import SolverFailed
 from ...output.incomplete import aside_note, set_aside_incomplete
 from ...placement import initial_state
-from ...process import ManagedProcess
+from ...process import ManagedProcess, exit_text
 from ...scene import Scene
 from ..base import DemResult, DemSolver, ProgressCallback
 from ..results import collect_results
@@ -59,7 +59,7 @@ class LiggghtsSolver(DemSolver):
         text = log.read_text(errors="replace")
         errors = ERROR_RE.findall(text)
         if rc != 0 or errors:
-            reason = errors[0] if errors else f"exit code {rc}"
+            reason = errors[0] if errors else f"LIGGGHTS {exit_text(rc)}"
             if "Lost atoms" in reason:
                 reason = f"particles were lost: {reason} (a particle left the box or the contacts blew up)"
             exc = SolverFailed("LIGGGHTS", reason, command=cmd, run_dir=run_dir, log_file=log)
