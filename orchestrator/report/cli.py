@@ -15,6 +15,7 @@ Writes into ``<run_dir>/report/`` (or ``out``):
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 from typing import Optional, Sequence
@@ -137,6 +138,7 @@ def build_report(run_dir: Path, window: Optional[Sequence[float]] = None, bins: 
         "balance": _balance_rows(res),
         "imposed": res["gas"]["imposed_pa"],
         "gas_reason": res["gas"].get("reason", ""),
+        "wind": log_law_line(res, run.scene.particles.diameter_m),
         "figures": figs,
         "findings": fnd.as_rows(found),
         "definitions": DEFINITIONS,
@@ -144,7 +146,23 @@ def build_report(run_dir: Path, window: Optional[Sequence[float]] = None, bins: 
         "parameters": _parameters(run.record),
     }
     write_page(out / "report.html", context)
-    return {"out": out, "result": res, "short": res_short, "figures": figs, "files": files, "findings": found}
+    return {"out": out, "result": res, "short": res_short, "figures": figs, "files": files, "findings": found,
+            "d_m": run.scene.particles.diameter_m}
+
+
+def log_law_line(res: dict, d_m: float) -> str:
+    """The wind above the bed as a log law, one line (empty without gas)."""
+    fit = res["gas"].get("log_law")
+    if not fit:
+        return ""
+    us, z0, dep = fit["u_star_m_s"], fit["z0_m"], fit["origin_depth_m"]
+    if not math.isfinite(us["value"]):
+        return f"wind above the bed: no log-law fit ({fit['rows']} gas rows in the fit range)"
+    pm = lambda q, f=1.0: f"{q['value'] * f:.3g} +- {0.5 * (q['p84'] - q['p16']) * f:.2g}"  # noqa: E731
+    imposed = fit["imposed_u_star_m_s"]
+    return (f"wind above the bed as a log law: u* {pm(us)} m/s (imposed {imposed:.3g}), z0 {pm(z0, 1e3)} mm"
+            f" = {z0['value'] / d_m:.3g} d (a grain-rough bed at rest: d/30 = {fit['nikuradse_z0_m'] * 1e3:.2g} mm),"
+            f" origin {pm(dep, 1e3)} mm below the surface, rms {fit['rms_m_s']:.2g} m/s")
 
 
 def main(run_dir, window=None, bins: int = 100, out=None, findings_only: bool = False) -> int:
@@ -170,6 +188,9 @@ def main(run_dir, window=None, bins: int = 100, out=None, findings_only: bool = 
     print(f"window {w['t0_s']:.4g}-{w['t1_s']:.4g} s ({w['source']}), {w['snapshots']} snapshots,"
           f" {res['blocks']['count']} bootstrap blocks")
     print(f"bed surface {res['surface']['height_m'] * 1e3:.3f} mm")
+    line = log_law_line(res, rep["d_m"])
+    if line:
+        print(line)
     for f in rep["figures"]:
         tag = f" (placeholder: {f.reason})" if f.placeholder else ""
         print(f"  {f.file}: Fig. {f.number} {f.title}{tag}")

@@ -25,6 +25,7 @@ from ..output.contacts import read_contacts
 from ..output.particles import read_particles
 from . import balance as bal
 from .airstress import air_row, gas_grid
+from .loglaw import KAPPA, fit_log_law, fit_log_law_many
 from .bootstrap import bands, make_blocks, replicate_weights
 from .collisions import collision_level_sums, contact_counts
 from .grid import BaseGrid, Binning, base_grid, equal_binning, fine_binning
@@ -38,6 +39,12 @@ from .transport import fit_exponential, fit_mask, flux_profile
 from .velocity import correlation_coefficient, fluctuation_moments, mean_velocity, number_density, solid_fraction
 
 PAPER_BINS = (10, 100)
+LOG_LAW_LOWER_D = 3.0
+"""the log-law fit starts this many grain diameters (at least 1 mm) above the bed surface"""
+LOG_LAW_UPPER = 0.5
+"""... and ends at this fraction of the box height (clear of the top boundary)"""
+LOG_LAW_DEPTH = 0.2
+"""its virtual origin is looked for down to this fraction of the box height below the surface"""
 
 
 @dataclass(frozen=True)
@@ -399,6 +406,7 @@ def analyse(store_path: Path, run: RunData, window: Optional[Sequence[float]] = 
             "air_stress": {"value": tau_p[0], "unit": "Pa", **bands(tau_r)},
             "u_mean": {"value": u_p[0], "unit": "m/s", **bands(u_r)},
             "imposed_pa": imposed,
+            "log_law": _log_law(sc, gas["y_centres"], u_p[0], u_r, y_s),
         }
     else:
         reason = run.gas_reason or "no gas time directory inside the window"
@@ -410,6 +418,26 @@ def analyse(store_path: Path, run: RunData, window: Optional[Sequence[float]] = 
                                " the fit describes noise")
         result["fit"] = fit_out
     return result
+
+
+def _log_law(sc, y_centres: np.ndarray, u_point: np.ndarray, u_reps: np.ndarray, y_s: float) -> dict:
+    """The window-mean wind above the bed as a log law, with bootstrap bands (stats.loglaw)."""
+    d, height = sc.particles.diameter_m, sc.domain.height_y_m
+    lower, upper, depth = max(LOG_LAW_LOWER_D * d, 1e-3), LOG_LAW_UPPER * height, LOG_LAW_DEPTH * height
+    f0 = fit_log_law(y_centres, u_point, y_s, lower, upper, depth)
+    (us_r, z0_r, dep_r, _), _, _ = fit_log_law_many(y_centres, u_reps, y_s, lower, upper, depth)
+    imposed = sc.gas.shear_stress_pa
+    return {
+        "u_star_m_s": {"value": f0.u_star_m_s, "unit": "m/s", **_scalar_bands(us_r)},
+        "z0_m": {"value": f0.z0_m, "unit": "m", **_scalar_bands(z0_r)},
+        "origin_depth_m": {"value": f0.origin_depth_m, "unit": "m", **_scalar_bands(dep_r)},
+        "rms_m_s": f0.rms_m_s, "rows": f0.rows, "y_min_m": f0.y_min_m, "y_max_m": f0.y_max_m,
+        "imposed_u_star_m_s": float(np.sqrt(imposed / sc.gas.density_kg_m3)) if imposed is not None else None,
+        "nikuradse_z0_m": d / 30.0,
+        "method": f"U = (u*/kappa) ln((y - y0)/z0), kappa = {KAPPA}, least squares over the gas rows from"
+                  f" {lower * 1e3:.3g} mm above the surface to {upper * 1e3:.3g} mm; y0 scanned from the surface"
+                  f" down {depth * 1e3:.3g} mm",
+    }
 
 
 def _scalar_bands(x: np.ndarray) -> dict:

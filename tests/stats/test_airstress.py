@@ -114,4 +114,17 @@ def test_report_of_a_run_with_gas_draws_the_gas_figures(loglaw_run, tmp_path):
         assert (tmp_path / figs[n].file).stat().st_size > 10_000
     html = (tmp_path / "report.html").read_text()
     assert "Imposed top stress 0.3 Pa" in html and "above_bed" in html
+    assert "Wind above the bed as a log law" in html and "u* 0.5" in html
     assert (tmp_path / "air_stress_faces.csv").is_file()
+
+
+def test_log_law_fit_of_the_window_mean_wind(loglaw_run):
+    """The synthetic wind is u*/kappa ln(y / Y0) from y = 0: the fit finds u*, Y0 and its origin at the wall."""
+    _, res, _ = loglaw_run
+    fit = res["gas"]["log_law"]
+    y_s = res["surface"]["height_m"]
+    assert fit["u_star_m_s"]["value"] == pytest.approx(USTAR, rel=0.01)
+    assert fit["z0_m"]["value"] == pytest.approx(Y0, rel=0.05)
+    assert fit["origin_depth_m"]["value"] == pytest.approx(y_s, abs=0.05 * y_s)
+    assert fit["imposed_u_star_m_s"] == pytest.approx(USTAR)
+    assert fit["rows"] > 5 and fit["rms_m_s"] < 0.01 * USTAR
