@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -216,7 +217,8 @@ def test_dry_liggghts_killed(tmp_path, liggghts_binary):
     print(f"MEASURED: the run stopped {took:.2f} s after kill -9 of LIGGGHTS")
     assert proc.returncode == 4, err
     assert "LIGGGHTS failed: LIGGGHTS was killed by signal 9 (SIGKILL)" in err
-    assert "last lines of log.liggghts:" in err and "Step" in err  # the log up to its last line (line-buffered)
+    # the log reaches its last thermo line (step, 150 atoms, ...): LIGGGHTS runs line-buffered
+    assert "last lines of log.liggghts:" in err and re.search(r"^\s+\d+\s+150\s", err, re.MULTILINE), err
     assert "post/incomplete/particles_100.vtp" in err
     assert not alive(solver[0])
     frames = list(iter_particles(run_dir))
