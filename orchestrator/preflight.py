@@ -24,6 +24,11 @@ OVERLAP_ERROR = 0.5
 OVERLAP_WARN = 0.1
 CFL_ERROR = 1.0
 CFL_WARN = 0.5
+DEEP_BED_DIAMETERS = 6.0
+"""A mobile bed deeper than this (in diameters) under k-epsilon air gets a warning: the model's
+wind origin sinks below the bed surface (measured in docs/seed-2010: z0 grows with the depth)."""
+DENSE_SLAB_FRACTION = 0.6
+"""Solid fraction of a dense bed in the slab (2D: area fraction 0.9 of spheres, times 2/3)."""
 LOG_LAW_SPEED_FACTOR = 30.0
 """U_max ~ 30 u*: a generous bound of the log-law speed at the domain top."""
 
@@ -57,6 +62,7 @@ def preflight(scene: Scene) -> list[Finding]:
     out += _frozen_bed(scene)
     if scene.gas is not None:
         out += _fluid(scene)
+        out += _deep_bed(scene)
     return out
 
 
@@ -128,6 +134,23 @@ def _frozen_bed(scene: Scene) -> list[Finding]:
     if frozen > 0.5 * bed_h:
         return [Finding("warning", "frozen-bed", msg)]
     return []
+
+
+def _deep_bed(scene: Scene) -> list[Finding]:
+    """k-epsilon over a deep porous bed: little wind reaches the grains (a warning, with the numbers)."""
+    if scene.gas.turbulence != "k-epsilon":
+        return []
+    p = scene.particles
+    depth = p.count * math.pi * p.diameter_m**3 / 6.0 / (scene.domain.length_x_m * scene.depth_m * DENSE_SLAB_FRACTION)
+    if depth <= DEEP_BED_DIAMETERS * p.diameter_m:
+        return []
+    return [Finding("warning", "deep-bed", (
+        f"the {p.count} particles make a bed about {depth:.3g} m ({depth / p.diameter_m:.0f} d) deep: standard"
+        " k-epsilon does not feel the surface of a porous bed, the wind's log-law origin sinks below it and the"
+        " top grains see little wind (seed case: z0 = 12.6 mm = 38 d, 2.5 m/s 1.2 mm above the grains at"
+        f" u* = 3.5 m/s), so saltation may not start; a bed of at most {DEEP_BED_DIAMETERS:.0f} d"
+        f" ({p.count * DEEP_BED_DIAMETERS * p.diameter_m / depth:.0f} particles here) is safer; `sandstorm report`"
+        " prints the log-law fit of the wind"))]
 
 
 def _fluid(scene: Scene) -> list[Finding]:

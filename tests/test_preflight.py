@@ -69,3 +69,17 @@ def test_run_refuses_on_preflight_error(tmp_path):
     with pytest.raises(PreflightError, match=r"stiff.toml: error: \[dt-contact\]"):
         run_scene(f, tmp_path / "run", show_progress=False)
     assert not (tmp_path / "run").exists()
+
+
+def test_deep_bed_under_k_epsilon_is_a_warning_with_its_numbers():
+    seed = [f for f in preflight(scene_from_dict(case_dict("seed-2010"))) if f.code == "deep-bed"]
+    assert len(seed) == 1 and seed[0].level == "warning"
+    # 11,000 grains of 0.33 mm, 0.15 m wide, dense (slab fraction 0.6): 6.97 mm (the run's bed: 7.05 mm)
+    assert "0.00697 m (21 d)" in seed[0].message and "3125 particles here" in seed[0].message
+    shallow = case_dict("quickstart")
+    shallow["particles"]["count"] = 550  # 1.7 mm: 5 d
+    assert "deep-bed" not in _codes(shallow, "warning")
+    laminar = case_dict("quickstart")
+    laminar["gas"]["turbulence"] = "laminar"
+    assert "deep-bed" not in _codes(laminar, "warning")
+    assert "deep-bed" in _codes(case_dict("quickstart"), "warning")
