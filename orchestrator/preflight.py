@@ -147,7 +147,7 @@ def _deep_bed(scene: Scene) -> list[Finding]:
     return [Finding("warning", "deep-bed", (
         f"the {p.count} particles make a bed about {depth:.3g} m ({depth / p.diameter_m:.0f} d) deep: standard"
         " k-epsilon does not feel the surface of a porous bed, the wind's log-law origin sinks below it and the"
-        " top grains see little wind (seed case: z0 = 12.6 mm = 38 d, 2.5 m/s 1.2 mm above the grains at"
+        " top grains see little wind (seed case: z0 = 12.8 mm = 39 d, 2.5 m/s 1.8 mm above the bed at"
         f" u* = 3.5 m/s), so saltation may not start; a bed of at most {DEEP_BED_DIAMETERS:.0f} d"
         f" ({p.count * DEEP_BED_DIAMETERS * p.diameter_m / depth:.0f} particles here) is safer; `sandstorm report`"
         " prints the log-law fit of the wind"))]
