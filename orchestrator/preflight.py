@@ -117,13 +117,17 @@ def _overlap(scene: Scene) -> list[Finding]:
     return _grade("overlap", frac, OVERLAP_WARN, OVERLAP_ERROR, msg)
 
 
+def _bed_depth_m(scene: Scene, solid_fraction: float) -> float:
+    """Depth of a bed of all the particles packed at ``solid_fraction`` over the floor."""
+    p = scene.particles
+    return p.count * math.pi * p.diameter_m**3 / 6.0 / (scene.domain.length_x_m * scene.depth_m * solid_fraction)
+
+
 def _frozen_bed(scene: Scene) -> list[Finding]:
     if scene.bed is None:
         return []
-    p = scene.particles
-    dom = scene.domain
     # a loose random bed (solid fraction 0.55) is as thick as the particles allow at most
-    bed_h = p.count * math.pi * p.diameter_m**3 / 6.0 / (dom.length_x_m * scene.depth_m * 0.55)
+    bed_h = _bed_depth_m(scene, 0.55)
     frozen = scene.bed.frozen_below_m
     msg = (
         f"bed.frozen_below_m = {frozen:.3g} m against a bed at most {bed_h:.3g} m thick;"
@@ -141,7 +145,7 @@ def _deep_bed(scene: Scene) -> list[Finding]:
     if scene.gas.turbulence != "k-epsilon":
         return []
     p = scene.particles
-    depth = p.count * math.pi * p.diameter_m**3 / 6.0 / (scene.domain.length_x_m * scene.depth_m * DENSE_SLAB_FRACTION)
+    depth = _bed_depth_m(scene, DENSE_SLAB_FRACTION)
     if depth <= DEEP_BED_DIAMETERS * p.diameter_m:
         return []
     return [Finding("warning", "deep-bed", (

@@ -236,7 +236,6 @@ class ReferencePeer:
             self._log = None
 
 
-
 def _output_boundaries(start: int, end: int, *everies: int) -> list[int]:
     """Steps in (start, end] where some output falls, ascending."""
     out = set()

@@ -58,7 +58,10 @@ def read_contacts(path: Path) -> ContactFrame:
     rows = [ln for ln in lines[start:] if ln.strip()]
     if len(rows) != n:
         raise ResultReadError(f"contact file {path}: header says {n} contacts, found {len(rows)} rows")
-    data = np.loadtxt(rows, ndmin=2) if n else np.zeros((0, COLUMNS))
+    try:
+        data = np.loadtxt(rows, ndmin=2) if n else np.zeros((0, COLUMNS))
+    except ValueError as exc:  # a row cut short or not numeric
+        raise ResultReadError(f"contact file {path}: unreadable row ({exc})") from None
     if data.shape[1] != COLUMNS:
         raise ResultReadError(f"contact file {path}: {data.shape[1]} columns, expected {COLUMNS}")
     if not np.all(np.isfinite(data)):

@@ -13,11 +13,12 @@ import os
 import re
 from pathlib import Path
 
+from ..errors import ResultReadError
+from .contacts import contact_files, read_contacts
 from .particles import POST_DIR
 
 INCOMPLETE_DIR = "incomplete"
 _VTK_XML = re.compile(r"^(particles|particles_boundingBox)_\d+\.(vtp|vtr)$")
-_CONTACTS = re.compile(r"^contacts_(\d+)\.txt$")
 _VTK_END = b"</VTKFile>"
 
 
@@ -34,15 +35,12 @@ def vtk_xml_complete(path: Path) -> bool:
 
 
 def contact_dump_complete(path: Path) -> bool:
-    """A local dump is whole when it holds as many rows as its header announces."""
+    """A local dump is whole when the contact reader accepts it (rows match the header)."""
     try:
-        with open(path, "rb") as fh:
-            lines = fh.read().splitlines()
-        n = int(lines[3])
-        start = lines.index(next(ln for ln in lines if ln.startswith(b"ITEM: ENTRIES"))) + 1
-    except (OSError, IndexError, ValueError, StopIteration):
+        read_contacts(path)
+    except ResultReadError:
         return False
-    return sum(1 for ln in lines[start:] if ln.strip()) == n
+    return True
 
 
 def set_aside_incomplete(run_dir: Path) -> list[str]:
@@ -55,16 +53,14 @@ def set_aside_incomplete(run_dir: Path) -> list[str]:
     if not post.is_dir():
         return []
     bad = [name for name in sorted(os.listdir(post)) if _VTK_XML.match(name) and not vtk_xml_complete(post / name)]
-    contacts = sorted((int(m.group(1)), name) for name in os.listdir(post) if (m := _CONTACTS.match(name)))
-    if contacts and not contact_dump_complete(post / contacts[-1][1]):
-        bad.append(contacts[-1][1])
-    moved = []
+    contacts = contact_files(run_dir)
+    if contacts and not contact_dump_complete(contacts[-1][1]):
+        bad.append(contacts[-1][1].name)
+    if bad:
+        (post / INCOMPLETE_DIR).mkdir(exist_ok=True)
     for name in bad:
-        dest = post / INCOMPLETE_DIR
-        dest.mkdir(exist_ok=True)
-        os.replace(post / name, dest / name)
-        moved.append(f"{POST_DIR}/{INCOMPLETE_DIR}/{name}")
-    return moved
+        os.replace(post / name, post / INCOMPLETE_DIR / name)
+    return [f"{POST_DIR}/{INCOMPLETE_DIR}/{name}" for name in bad]
 
 
 def aside_note(moved: list[str]) -> str:

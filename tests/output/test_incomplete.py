@@ -51,3 +51,10 @@ def test_whole_run_is_left_alone(tmp_path):
     assert aside_note([]) == ""
     assert not (tmp_path / "post" / "incomplete").exists()
     assert set_aside_incomplete(tmp_path / "nowhere") == []
+
+
+def test_contact_dump_cut_inside_its_last_row(tmp_path):
+    text = contact_dump(2, 2)
+    path = tmp_path / "contacts_5.txt"
+    path.write_text(text[: len(text) - 8])  # the header's count of rows holds, the last row is short
+    assert not contact_dump_complete(path)
