@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
+from .gas.closure import K_EPSILON_CLOSURES
 from .scene import Scene
 
 
@@ -50,8 +51,12 @@ EFFECTS: tuple[Effect, ...] = (
     Effect("rotation", "angular velocity integrated (I = m d^2/10)", lambda s: s.particles.rotation),
     Effect("integration", "velocity-Verlet time integration", lambda s: True, "integrate.j2"),
     Effect("gas", "volume-averaged gas phase (OpenFOAM)", lambda s: s.gas is not None),
-    Effect("k-epsilon", "standard k-epsilon turbulence",
-           lambda s: s.gas is not None and s.gas.turbulence == "k-epsilon"),
+    Effect("k-epsilon", "k-epsilon turbulence (k and epsilon transported)",
+           lambda s: s.gas is not None and s.gas.turbulence in K_EPSILON_CLOSURES),
+    Effect("turbulence-damping", "drag damping of k and epsilon and a bed-aware length limiter (two-phase k-epsilon)",
+           lambda s: s.gas is not None and s.gas.turbulence == "k-epsilon-two-phase"),
+    Effect("mixing-length", "mixing-length eddy viscosity integrated up each column from the bed",
+           lambda s: s.gas is not None and s.gas.turbulence == "mixing-length"),
     Effect("laminar", "laminar gas", lambda s: s.gas is not None and s.gas.turbulence == "laminar"),
     Effect("two-way-coupling", "particle reaction force and void fraction fed back to the gas",
            lambda s: s.coupling is not None and s.coupling.two_way),

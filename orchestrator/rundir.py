@@ -18,6 +18,7 @@ from .contact_theory import contact_numbers
 from .dem.liggghts.deck import liggghts_density, steps_every
 from .effects import resolve_effects
 from .errors import SandstormError
+from .gas.initial import scene_start
 from .placement import initial_state
 from .scene import Scene
 
@@ -43,6 +44,8 @@ def derived_numbers(scene: Scene) -> dict:
         out.update(top_shear_stress_pa=scene.gas.shear_stress_pa, friction_velocity_m_s=scene.gas.u_star_m_s)
     if scene.coupling is not None:
         out.update(fluid_steps=int(round(t.duration_s / scene.coupling.fluid_dt_s)))
+        start = scene_start(scene)
+        out.update(gas_initial_state=start.record if start is not None else "at rest (U = 0)")
     return out
 
 

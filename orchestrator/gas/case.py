@@ -5,7 +5,7 @@ Templates live in ``templates/openfoam/`` (installed as the package
 so a misspelt variable is an error, never an empty string in a dictionary.
 
 Effects-driven: a laminar scene gets no k, epsilon or nut file and no RAS
-dictionary; only standalone runs that prescribe alpha, Ksl or Sdrag get those
+dictionary; the mixing-length closure gets nut but no k or epsilon; only standalone runs that prescribe alpha, Ksl or Sdrag get those
 fields in 0/ (the coupled mode receives them every fluid step).
 """
 
@@ -23,35 +23,23 @@ import numpy as np
 
 from ..errors import SetupError
 from ..scene import Scene
+from .closure import (
+    K_EPSILON_CLOSURES,
+    KAPPA,
+    MIXING_LENGTH_FORMS,
+    PHI_MAX,
+    R_C,
+    RAS_MODEL_NAMES,
+    KEpsilonCoeffs,
+    TwoPhaseCoeffs,
+    is_turbulent,
+    log_law_kappa,
+)
+from .initial import scene_start
 from .mesh import block_mesh
 
 Mode = Literal["coupled", "standalone"]
 FieldValue = Union[float, tuple, list, np.ndarray]
-
-KAPPA = 0.41
-
-
-@dataclass(frozen=True)
-class KEpsilonCoeffs:
-    """Standard k-epsilon coefficients (Launder & Spalding 1972; v1912's defaults)."""
-
-    Cmu: float = 0.09
-    C1: float = 1.44
-    C2: float = 1.92
-    C3: float = 0.0
-    sigmak: float = 1.0
-    sigmaEps: float = 1.3
-
-    @property
-    def kappa(self) -> float:
-        """The von Karman constant these coefficients imply in a log layer."""
-        return math.sqrt((self.C2 - self.C1) * self.sigmaEps * math.sqrt(self.Cmu))
-
-    @classmethod
-    def consistent_with_kappa(cls, kappa: float = KAPPA) -> "KEpsilonCoeffs":
-        """Standard coefficients but sigmaEps = kappa^2/((C2-C1) sqrt(Cmu)) (Richards & Hoxey 1993)."""
-        base = cls()
-        return replace(base, sigmaEps=kappa**2 / ((base.C2 - base.C1) * math.sqrt(base.Cmu)))
 
 
 @dataclass(frozen=True)
@@ -221,7 +209,8 @@ def case_context(scene: Scene, options: CaseOptions) -> dict:
     assert gas is not None
     dom = scene.domain
     bm = block_mesh(scene)
-    turbulent = gas.turbulence == "k-epsilon"
+    turbulent = is_turbulent(gas.turbulence)
+    solves_k_epsilon = gas.turbulence in K_EPSILON_CLOSURES
     keps = options.k_epsilon
     # still air (zero top stress) still needs positive k and epsilon to start k-epsilon from
     u_star = gas.u_star_m_s if gas.u_star_m_s > 0 else STILL_AIR_U_STAR_M_S
@@ -250,6 +239,17 @@ def case_context(scene: Scene, options: CaseOptions) -> dict:
         "nu": num(gas.viscosity_pa_s / gas.density_kg_m3),
         "tau_kinematic": num(gas.shear_stress_pa / gas.density_kg_m3),
         "turbulent": turbulent,
+        "solves_k_epsilon": solves_k_epsilon,
+        "closure": gas.turbulence,
+        "ras_model": RAS_MODEL_NAMES.get(gas.turbulence),
+        "two_phase": {k: num(v) for k, v in asdict(TwoPhaseCoeffs()).items()},
+        "mixing_length": {
+            "form": MIXING_LENGTH_FORMS[gas.mixing_length],
+            "kappa": num(KAPPA),
+            "phi_max": num(PHI_MAX),
+            "Rc": num(R_C),
+        },
+        "rho_solid": num(scene.particles.density_kg_m3),
         "keps": {k: num(v) for k, v in asdict(keps).items()},
         "kappa_model": num(keps.kappa),
         "k_init": num(k_init),
@@ -288,8 +288,12 @@ def render_case(
     """
     options = options or case_options(scene)
     fields = dict(fields or {})
+    start = scene_start(scene) if options.mode == "coupled" and "U" not in fields else None
+    if start is not None:
+        fields = {**start.fields, **fields}
     ctx = case_context(scene, options)
-    allowed = {"U"} | set(COUPLING_FIELDS) | ({"k", "epsilon"} if ctx["turbulent"] else set())
+    allowed = {"U"} | set(COUPLING_FIELDS) | ({"k", "epsilon"} if ctx["solves_k_epsilon"] else set())
+    allowed |= {"nut"} if ctx["turbulent"] else set()
     unknown = set(fields) - allowed
     if unknown:
         raise SetupError(f"unknown initial fields {sorted(unknown)} for this scene; allowed: {', '.join(sorted(allowed))}")
@@ -298,6 +302,7 @@ def render_case(
         "U": _internal(fields.get("U", (0.0, 0.0, 0.0)), n_cells, True, "U"),
         "k": _internal(fields.get("k", float(ctx["k_init"])), n_cells, False, "k"),
         "epsilon": _internal(fields.get("epsilon", float(ctx["epsilon_init"])), n_cells, False, "epsilon"),
+        "nut": _internal(fields.get("nut", float(ctx["nut_init"])), n_cells, False, "nut"),
     }
     env = _environment()
 
@@ -315,7 +320,7 @@ def render_case(
         "0/p": render("0/p.j2"),
     }
     if ctx["turbulent"]:
-        for name in ("k", "epsilon", "nut"):
+        for name in ("k", "epsilon", "nut") if ctx["solves_k_epsilon"] else ("nut",):
             out[f"0/{name}"] = render(f"0/{name}.j2")
     for name, (cls, dims, vector, comment) in COUPLING_FIELDS.items():
         if name in fields:
@@ -334,9 +339,11 @@ def render_case(
             "nu_m2_s": float(ctx["nu"]),
             "tau_kinematic_m2_s2": float(ctx["tau_kinematic"]),
             "u_star_m_s": scene.gas.u_star_m_s,
-            "kappa_model": options.k_epsilon.kappa if ctx["turbulent"] else None,
+            "closure": scene.gas.turbulence,
+            "kappa_model": log_law_kappa(scene.gas.turbulence),
             "cells": n_cells,
             "initial_fields": sorted(fields),
+            "initial_state": start.record if start is not None else "at rest (U = 0)",
         },
         indent=2,
     ) + "\n"

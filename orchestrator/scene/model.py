@@ -16,6 +16,9 @@ Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
 Vector3 = tuple[float, float, float]
 
+DEFAULT_COUPLED_CLOSURE = "mixing-length"
+"""The gas closure of a coupled scene that names none (docs/air-over-a-bed.md gives the numbers)."""
+
 
 class _Frozen(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
@@ -187,7 +190,17 @@ class GasMesh(_Frozen):
 class Gas(_Frozen):
     density_kg_m3: Positive = 1.2
     viscosity_pa_s: Positive = 1.785e-5
-    turbulence: Literal["k-epsilon", "laminar"] = "k-epsilon"
+    turbulence: Literal["k-epsilon", "k-epsilon-two-phase", "mixing-length", "laminar"] = Field(
+        "k-epsilon",
+        description="the gas closure: 'k-epsilon' (single-phase, standard), 'k-epsilon-two-phase' (drag"
+        " damping of k and epsilon and a bed-aware length limiter), 'mixing-length' (length integrated up"
+        " each column), 'laminar'; default: 'mixing-length' with [coupling], 'k-epsilon' without",
+    )
+    mixing_length: Literal["solid-fraction", "air-velocity"] = Field(
+        "solid-fraction",
+        description="mixing-length closure only: the length grows with the clear fraction (Li & Sawamoto"
+        " 1995) or with the local air velocity (Duran, Andreotti & Claudin 2012)",
+    )
     top_shear_stress_pa: Optional[NonNegative] = Field(None, description="0 for still air")
     friction_velocity_m_s: Optional[Positive] = None
     mesh: GasMesh
@@ -246,6 +259,15 @@ class Scene(_Frozen):
     bed: Optional[Bed] = None
     gas: Optional[Gas] = None
     coupling: Optional[Coupling] = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _default_closure(cls, data):
+        """A coupled scene's air defaults to the mixing length (the closure that feels a bed)."""
+        if isinstance(data, dict) and isinstance(data.get("gas"), dict) and "turbulence" not in data["gas"]:
+            data = dict(data)
+            data["gas"] = dict(data["gas"], turbulence=DEFAULT_COUPLED_CLOSURE if data.get("coupling") else "k-epsilon")
+        return data
 
     @model_validator(mode="after")
     def _check(self) -> "Scene":

@@ -1,0 +1,177 @@
+/*---------------------------------------------------------------------------*\
+    sandFoam -- part of the sandstorm CFD-DEM orchestrator (GPL-3.0-or-later)
+\*---------------------------------------------------------------------------*/
+
+#include "twoPhaseKEpsilon.H"
+#include "fvmSup.H"
+
+namespace Foam
+{
+namespace RASModels
+{
+
+template<class BasicTurbulenceModel>
+twoPhaseKEpsilon<BasicTurbulenceModel>::twoPhaseKEpsilon
+(
+    const alphaField& alpha,
+    const rhoField& rho,
+    const volVectorField& U,
+    const surfaceScalarField& alphaRhoPhi,
+    const surfaceScalarField& phi,
+    const transportModel& transport,
+    const word& propertiesName,
+    const word& type
+)
+:
+    kEpsilon<BasicTurbulenceModel>
+    (
+        alpha, rho, U, alphaRhoPhi, phi, transport, propertiesName, type
+    ),
+    B_(dimensioned<scalar>::lookupOrAddToDict("B", this->coeffDict_, 0.25)),
+    C3eps_
+    (
+        dimensioned<scalar>::lookupOrAddToDict("C3eps", this->coeffDict_, 1.2)
+    ),
+    rhoSolid_
+    (
+        dimensioned<scalar>::lookupOrAddToDict
+        (
+            "rhoSolid", this->coeffDict_, 2650.0
+        )
+    ),
+    rhoFluid_
+    (
+        dimensioned<scalar>::lookupOrAddToDict("rhoFluid", this->coeffDict_, 1.2)
+    ),
+    kappa_(this->coeffDict_.template lookupOrDefault<scalar>("kappa", 0.41)),
+    phiMax_(this->coeffDict_.template lookupOrDefault<scalar>("phiMax", 0.55)),
+    columns_(this->mesh_)
+{
+    if (type == typeName)
+    {
+        this->printCoeffs(type);
+    }
+}
+
+
+template<class BasicTurbulenceModel>
+const volScalarField& twoPhaseKEpsilon<BasicTurbulenceModel>::field
+(
+    const word& name
+) const
+{
+    if (!this->mesh_.template foundObject<volScalarField>(name))
+    {
+        FatalErrorInFunction
+            << "twoPhaseKEpsilon needs the field " << name
+            << " of sandFoam (gas fraction alpha, drag coefficient Ksl)"
+            << exit(FatalError);
+    }
+    return this->mesh_.template lookupObject<volScalarField>(name);
+}
+
+
+template<class BasicTurbulenceModel>
+tmp<volScalarField::Internal>
+twoPhaseKEpsilon<BasicTurbulenceModel>::dampingRate() const
+{
+    const scalarField& alpha = field("alpha").primitiveField();
+    const scalarField& Ksl = field("Ksl").primitiveField();
+    const scalarField& k = this->k_.primitiveField();
+    const scalarField& eps = this->epsilon_.primitiveField();
+    const scalar B = B_.value();
+    const scalar rs = rhoSolid_.value();
+    const scalar rf = rhoFluid_.value();
+
+    tmp<volScalarField::Internal> trate
+    (
+        new volScalarField::Internal
+        (
+            IOobject
+            (
+                "twoPhaseKEpsilon:dampingRate",
+                this->runTime_.timeName(),
+                this->mesh_
+            ),
+            this->mesh_,
+            dimensionedScalar(dimless/dimTime, Zero)
+        )
+    );
+    scalarField& rate = trate.ref().field();
+    forAll(rate, i)
+    {
+        if (Ksl[i] <= 0)
+        {
+            continue;
+        }
+        const scalar alphaS = max(scalar(0), 1 - alpha[i]);
+        // St = t_p / t_l = (rho_s alpha_s / (rho_f Ksl)) (6 epsilon / k)
+        const scalar St =
+            rs*alphaS/(rf*Ksl[i])*6*eps[i]/max(k[i], this->kMin_.value());
+        const scalar tmf = std::exp(-B*St);
+        rate[i] = 2*Ksl[i]*(1 - tmf)/alpha[i];
+    }
+    return trate;
+}
+
+
+template<class BasicTurbulenceModel>
+tmp<fvScalarMatrix> twoPhaseKEpsilon<BasicTurbulenceModel>::kSource() const
+{
+    return -fvm::Sp(dampingRate(), this->k_);
+}
+
+
+template<class BasicTurbulenceModel>
+tmp<fvScalarMatrix>
+twoPhaseKEpsilon<BasicTurbulenceModel>::epsilonSource() const
+{
+    return -fvm::Sp(C3eps_*dampingRate(), this->epsilon_);
+}
+
+
+template<class BasicTurbulenceModel>
+void twoPhaseKEpsilon<BasicTurbulenceModel>::correctNut()
+{
+    const scalar Cmu = this->Cmu_.value();
+    const scalarField lb
+    (
+        columns_.clearLength(field("alpha").primitiveField(), kappa_, phiMax_)
+    );
+    const scalarField& k = this->k_.primitiveField();
+    const scalarField& eps = this->epsilon_.primitiveField();
+    scalarField& nut = this->nut_.primitiveFieldRef();
+    const scalar cmu4 = std::pow(Cmu, 0.25);
+    forAll(nut, i)
+    {
+        nut[i] = min
+        (
+            Cmu*sqr(k[i])/max(eps[i], this->epsilonMin_.value()),
+            cmu4*std::sqrt(k[i])*lb[i]
+        );
+    }
+    this->nut_.correctBoundaryConditions();
+    fv::options::New(this->mesh_).correct(this->nut_);
+
+    BasicTurbulenceModel::correctNut();
+}
+
+
+template<class BasicTurbulenceModel>
+bool twoPhaseKEpsilon<BasicTurbulenceModel>::read()
+{
+    if (kEpsilon<BasicTurbulenceModel>::read())
+    {
+        B_.readIfPresent(this->coeffDict());
+        C3eps_.readIfPresent(this->coeffDict());
+        rhoSolid_.readIfPresent(this->coeffDict());
+        rhoFluid_.readIfPresent(this->coeffDict());
+        this->coeffDict().readIfPresent("kappa", kappa_);
+        this->coeffDict().readIfPresent("phiMax", phiMax_);
+        return true;
+    }
+    return false;
+}
+
+} // End namespace RASModels
+} // End namespace Foam
