@@ -53,8 +53,11 @@ DEFINITIONS = (
     " In the stress balance F_c is averaged over each bin's height.",
     "q(h) = sum m_p u_p / (snapshots * bin volume) (kg m^-2 s^-1); Q(t) = sum m_p u_p / (L_x * depth) over all"
     " particles of a snapshot (kg m^-1 s^-1), bed creep included; fit q0 exp(-h/lambda) over bins above the surface.",
-    "Steady state: the later of the times after which the moving average of Q(t) and of the centre-of-mass height"
-    " stays within the fluctuation band of the last half of the run (mean +/- 3 sd of the moving average).",
+    "Steady state: the later of the times after which Q(t) and the centre-of-mass height each show no significant"
+    " trend: neither the least-squares slope over the rest of the run nor the difference between the first 20 % of"
+    " that rest and the remainder exceeds 2 standard errors (noise and correlation time about a straight line, from"
+    " the last third of the run or the remainder, whichever is noisier; the rest at least 25 % of the run and 10"
+    " correlation times). Not detected: the window is the last half of the run.",
     "Uncertainty: non-overlapping block bootstrap over time, blocks longer than twice the integrated correlation"
     " time of Q(t); every stored row (particles, contacts, gas) is resampled with the block of its time, so sums"
     " of stresses carry joint uncertainty.",
@@ -160,9 +163,18 @@ def log_law_line(res: dict, d_m: float) -> str:
         return f"wind above the bed: no log-law fit ({fit['rows']} gas rows in the fit range)"
     pm = lambda q, f=1.0: f"{q['value'] * f:.3g} +- {0.5 * (q['p84'] - q['p16']) * f:.2g}"  # noqa: E731
     imposed = fit["imposed_u_star_m_s"]
-    return (f"wind above the bed as a log law: u* {pm(us)} m/s (imposed {imposed:.3g}), z0 {pm(z0, 1e3)} mm"
+    imp = f"imposed {imposed:.3g}" if imposed is not None else "none imposed"
+    return (f"wind above the bed as a log law: u* {pm(us)} m/s ({imp}), z0 {pm(z0, 1e3)} mm"
             f" = {z0['value'] / d_m:.3g} d (a grain-rough bed at rest: d/30 = {fit['nikuradse_z0_m'] * 1e3:.2g} mm),"
-            f" origin {pm(dep, 1e3)} mm below the surface, rms {fit['rms_m_s']:.2g} m/s")
+            f" origin {pm(dep, 1e3)} mm below the surface, rms {fit['rms_m_s']:.2g} m/s; {kappa_phrase(fit)}")
+
+
+def kappa_phrase(fit: dict) -> str:
+    """Which von Karman constant turned the log-law slope into u*, and from which closure."""
+    kappa = fit.get("kappa")
+    if kappa is None:  # a store written before the fit named its kappa
+        return "kappa not recorded (0.41 before it was taken from the closure)"
+    return f"kappa = {float(kappa):.4g} from {fit.get('kappa_source', 'the gas closure')}"
 
 
 def main(run_dir, window=None, bins: int = 100, out=None, findings_only: bool = False) -> int:

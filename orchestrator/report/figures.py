@@ -224,10 +224,13 @@ def fig_series(res, path):
     w = res["window"]
     for ax in axes:
         ax.axvspan(w["t0_s"], w["t1_s"], color="C2", alpha=0.12, label="statistics window")
-        ax.axvline(res["steady"]["time_s"], color="k", ls="--", lw=0.8, label="detected steady state")
+        t_ss = res["steady"]["time_s"]
+        if res["steady"]["reached"] and np.isfinite(t_ss):
+            ax.axvline(t_ss, color="k", ls="--", lw=0.8, label="detected steady state")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
-    axes[0].set_title("Q(t), y_cm(t), steady state and window", fontsize=10)
+    axes[0].set_title("Q(t), y_cm(t), steady state and window" if res["steady"]["reached"]
+                      else "Q(t), y_cm(t) and window (no steady state detected)", fontsize=10)
     _save(fig, path)
 
 

@@ -499,6 +499,16 @@ def markdown(findings: list[Finding], res: dict, name: str = "") -> str:
     ]
     if blk.get("warning"):
         lines += ["", f"Bootstrap warning: {blk['warning']}."]
+    wind = (res.get("gas") or {}).get("log_law")
+    if wind:
+        us = wind["u_star_m_s"]["value"]
+        imp = wind.get("imposed_u_star_m_s")
+        kappa = wind.get("kappa")
+        kap = (f"kappa = {float(kappa):.4g} from {wind.get('kappa_source', 'the gas closure')}" if kappa is not None
+               else "kappa not recorded")
+        lines += ["", f"Wind above the bed as a log law: u* {_g(us)} m/s"
+                      f"{f' (imposed {_g(imp)} m/s)' if imp is not None else ''}, z0 {_g(wind['z0_m']['value'] * MM)} mm;"
+                      f" {kap}."]
     lines += ["", "| fig | finding | measured | ours | holds | why |", "|---|---|---|---|---|---|"]
     for f in findings:
         lines.append("| " + " | ".join(_cell(x) for x in (f.figure, f.finding, f.quantity, f.ours, f.holds, f.why)) + " |")

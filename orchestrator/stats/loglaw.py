@@ -8,6 +8,11 @@ scan, ``u*_fit`` and ``z0`` by least squares at each ``y_0``. Over a bed at rest
 constant stress, ``u*_fit`` should be the imposed u* and ``z0`` about d/30 (a grain-rough
 surface, Nikuradse); a z0 many grains large says the gas model puts the bed's roughness
 (and so the wind's origin) far below the grains, which starves the top grains of wind.
+
+``kappa`` is a parameter, not a constant: the slope of the fitted line is u*/kappa, so u*_fit
+is only the imposed u* when kappa is the von Karman constant of the log layer the gas closure
+in force produces (orchestrator.gas.closure.log_law_kappa: 0.433 for the standard k-epsilon
+constants, 0.41 for the mixing length). z0 and the origin do not depend on kappa.
 """
 
 from __future__ import annotations
@@ -16,7 +21,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-KAPPA = 0.41
 ORIGIN_SCAN = 2000
 
 
@@ -30,6 +34,8 @@ class LogLawFit:
     rows: int
     y_min_m: float
     y_max_m: float
+    kappa: float
+    """the von Karman constant u*_fit was computed with"""
 
     @property
     def ok(self) -> bool:
@@ -37,20 +43,28 @@ class LogLawFit:
 
 
 def fit_log_law(y_centres: np.ndarray, u_rows: np.ndarray, surface_m: float, lower_m: float, upper_m: float,
-                max_depth_m: float) -> LogLawFit:
-    """Fit rows with surface + lower < y < upper; the origin is scanned from the surface down to max_depth."""
+                max_depth_m: float, *, kappa: float) -> LogLawFit:
+    """Fit rows with surface + lower < y < upper; the origin is scanned from the surface down to max_depth.
+
+    ``kappa``: the von Karman constant that turns the fitted slope u*/kappa into u*.
+    """
     u = np.asarray(u_rows, dtype=float)[None, :]
-    (u_star, z0, depth, rms), rows, y_lo = fit_log_law_many(y_centres, u, surface_m, lower_m, upper_m, max_depth_m)
-    return LogLawFit(float(u_star[0]), float(z0[0]), float(depth[0]), float(rms[0]), rows, y_lo, float(upper_m))
+    (u_star, z0, depth, rms), rows, y_lo = fit_log_law_many(y_centres, u, surface_m, lower_m, upper_m, max_depth_m,
+                                                            kappa=kappa)
+    return LogLawFit(float(u_star[0]), float(z0[0]), float(depth[0]), float(rms[0]), rows, y_lo, float(upper_m),
+                     float(kappa))
 
 
 def fit_log_law_many(y_centres: np.ndarray, u_rows: np.ndarray, surface_m: float, lower_m: float, upper_m: float,
-                     max_depth_m: float):
+                     max_depth_m: float, *, kappa: float):
     """The fit of every row of ``u_rows`` (R, ny) at once (bootstrap replicates).
 
     Returns ((u*, z0, origin depth, rms) as (R,) arrays, rows used, lower height); NaN where
     there are fewer than 3 rows or the velocity does not grow with height.
     """
+    kappa = float(kappa)
+    if not (np.isfinite(kappa) and kappa > 0):
+        raise ValueError(f"kappa must be a positive number, not {kappa!r}")
     y = np.asarray(y_centres, dtype=float)
     u = np.asarray(u_rows, dtype=float)
     y_lo = float(surface_m + lower_m)
@@ -75,7 +89,7 @@ def fit_log_law_many(y_centres: np.ndarray, u_rows: np.ndarray, surface_m: float
     slope, icpt, depth = best
     good = slope > 0
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-        u_star = np.where(good, KAPPA * slope, np.nan)
+        u_star = np.where(good, kappa * slope, np.nan)
         z0 = np.where(good, np.exp(-icpt / slope), np.nan)
     depth = np.where(good, depth, np.nan)
     rms = np.where(good, np.sqrt(best_res / n), np.nan)

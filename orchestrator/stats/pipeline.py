@@ -21,11 +21,13 @@ import h5py
 import numpy as np
 
 from ..errors import ResultReadError
+from ..gas.closure import KAPPA as FALLBACK_KAPPA
+from ..gas.closure import log_law_kappa
 from ..output.contacts import read_contacts
 from ..output.particles import read_particles
 from . import balance as bal
 from .airstress import air_row, gas_grid
-from .loglaw import KAPPA, fit_log_law, fit_log_law_many
+from .loglaw import fit_log_law, fit_log_law_many
 from .bootstrap import bands, make_blocks, replicate_weights
 from .collisions import collision_level_sums, contact_counts
 from .grid import BaseGrid, Binning, base_grid, equal_binning, fine_binning
@@ -196,12 +198,16 @@ def analyse(store_path: Path, run: RunData, window: Optional[Sequence[float]] = 
         has_c = s["has_contacts"][:] > 0
         st_q = detect_steady(t, Q, "Q")
         st_y = detect_steady(t, ycm, "y_cm")
-        t_ss = max(st_q.time_s, st_y.time_s)
         reached = st_q.reached and st_y.reached
+        t_ss = max(st_q.time_s, st_y.time_s) if reached else float("nan")
         if window is None:
             t0 = t_ss if reached else float(t[t.size // 2])
             t1 = float(t[-1])
-            window_source = "steady state detected" if reached else "last half of the run (steady state not detected)"
+            if reached:
+                window_source = "steady state detected"
+            else:
+                why = "; ".join(f"{st.signal}: {st.reason}" for st in (st_q, st_y) if not st.reached)
+                window_source = f"last half of the run (steady state not detected: {why})"
         else:
             t0, t1 = float(window[0]), float(window[1])
             window_source = "given"
@@ -313,7 +319,8 @@ def analyse(store_path: Path, run: RunData, window: Optional[Sequence[float]] = 
     result: dict = {
         "window": {"t0_s": t0, "t1_s": t1, "source": window_source, "snapshots": int(rows.size),
                    "contact_snapshots": int(has_c[rows].sum()), "gas_times": int(gas["times"]) if gas else 0},
-        "steady": {"time_s": t_ss, "reached": bool(reached), "Q": st_q.as_dict(), "y_cm": st_y.as_dict()},
+        "steady": {"time_s": t_ss, "reached": bool(reached), "Q": st_q.as_dict(), "y_cm": st_y.as_dict(),
+                   "method": st_q.as_dict()["method"]},
         "blocks": {"length_snapshots": blocks.length, "count": nblocks, "correlation_time_s": tau,
                    "snapshot_interval_s": dt, "replicates": int(weights.shape[0]) if nblocks > 1 else 0,
                    "warning": blocks.warning, "method": "non-overlapping block bootstrap over time"},
@@ -420,12 +427,23 @@ def analyse(store_path: Path, run: RunData, window: Optional[Sequence[float]] = 
     return result
 
 
+def log_law_kappa_for(turbulence: str) -> tuple[float, str]:
+    """The von Karman constant the wind's log-law fit uses under a closure, and where it comes from."""
+    kappa = log_law_kappa(turbulence)
+    if kappa is not None:
+        return float(kappa), f"the log layer of the {turbulence!r} closure (orchestrator.gas.closure.log_law_kappa)"
+    return float(FALLBACK_KAPPA), (f"the {turbulence!r} closure has no log layer: fallback kappa = {FALLBACK_KAPPA:g}"
+                                   " (the clear-air value), so u* is only indicative")
+
+
 def _log_law(sc, y_centres: np.ndarray, u_point: np.ndarray, u_reps: np.ndarray, y_s: float) -> dict:
     """The window-mean wind above the bed as a log law, with bootstrap bands (stats.loglaw)."""
     d, height = sc.particles.diameter_m, sc.domain.height_y_m
     lower, upper, depth = max(LOG_LAW_LOWER_D * d, 1e-3), LOG_LAW_UPPER * height, LOG_LAW_DEPTH * height
-    f0 = fit_log_law(y_centres, u_point, y_s, lower, upper, depth)
-    (us_r, z0_r, dep_r, _), _, _ = fit_log_law_many(y_centres, u_reps, y_s, lower, upper, depth)
+    turbulence = sc.gas.turbulence
+    kappa, kappa_source = log_law_kappa_for(turbulence)
+    f0 = fit_log_law(y_centres, u_point, y_s, lower, upper, depth, kappa=kappa)
+    (us_r, z0_r, dep_r, _), _, _ = fit_log_law_many(y_centres, u_reps, y_s, lower, upper, depth, kappa=kappa)
     imposed = sc.gas.shear_stress_pa
     return {
         "u_star_m_s": {"value": f0.u_star_m_s, "unit": "m/s", **_scalar_bands(us_r)},
@@ -434,9 +452,12 @@ def _log_law(sc, y_centres: np.ndarray, u_point: np.ndarray, u_reps: np.ndarray,
         "rms_m_s": f0.rms_m_s, "rows": f0.rows, "y_min_m": f0.y_min_m, "y_max_m": f0.y_max_m,
         "imposed_u_star_m_s": float(np.sqrt(imposed / sc.gas.density_kg_m3)) if imposed is not None else None,
         "nikuradse_z0_m": d / 30.0,
-        "method": f"U = (u*/kappa) ln((y - y0)/z0), kappa = {KAPPA}, least squares over the gas rows from"
-                  f" {lower * 1e3:.3g} mm above the surface to {upper * 1e3:.3g} mm; y0 scanned from the surface"
-                  f" down {depth * 1e3:.3g} mm",
+        "kappa": kappa,
+        "kappa_source": kappa_source,
+        "turbulence": turbulence,
+        "method": f"U = (u*/kappa) ln((y - y0)/z0), kappa = {kappa:.4g} from {kappa_source}; least squares over the"
+                  f" gas rows from {lower * 1e3:.3g} mm above the surface to {upper * 1e3:.3g} mm; y0 scanned from"
+                  f" the surface down {depth * 1e3:.3g} mm",
     }
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from orchestrator.gas.closure import log_law_kappa
 from orchestrator.scene import scene_from_dict
 from orchestrator.stats import Options, analyse, load_run, sample_run
 from orchestrator.stats.airstress import air_row, gas_grid
@@ -16,7 +17,7 @@ from .synth import frame, lattice_bed, scene_dict, write_run
 L, H = 0.02, 0.1
 RHO_F = 1.2
 USTAR = 0.5
-KAPPA = 0.41
+KAPPA = log_law_kappa("k-epsilon")  # the synthetic wind is the log layer of the scene's k-epsilon closure (0.433)
 Y0 = 1e-4
 
 
@@ -115,6 +116,9 @@ def test_report_of_a_run_with_gas_draws_the_gas_figures(loglaw_run, tmp_path):
     html = (tmp_path / "report.html").read_text()
     assert "Imposed top stress 0.3 Pa" in html and "above_bed" in html
     assert "Wind above the bed as a log law" in html and "u* 0.5" in html
+    assert "kappa = 0.4327 from the log layer of the &#39;k-epsilon&#39; closure" in html
+    md = (tmp_path / "findings.md").read_text()
+    assert "Wind above the bed as a log law: u* 0.5 m/s" in md and "kappa = 0.4327" in md and "'k-epsilon'" in md
     assert (tmp_path / "air_stress_faces.csv").is_file()
 
 
@@ -128,3 +132,5 @@ def test_log_law_fit_of_the_window_mean_wind(loglaw_run):
     assert fit["origin_depth_m"]["value"] == pytest.approx(y_s, abs=0.05 * y_s)
     assert fit["imposed_u_star_m_s"] == pytest.approx(USTAR)
     assert fit["rows"] > 5 and fit["rms_m_s"] < 0.01 * USTAR
+    assert fit["kappa"] == KAPPA and fit["turbulence"] == "k-epsilon"
+    assert "kappa = 0.4327 from the log layer of the 'k-epsilon' closure" in fit["method"]
