@@ -1,7 +1,8 @@
 """Bed measures from one particle snapshot: packing profile, bed height, packing fraction.
 
 The solid fraction profile bins particle volume by centre height (bins one diameter
-tall). The bed surface is where that profile falls below half its bulk value; the
+tall). The bed surface is where that profile falls below half its bulk value (the median packing
+below the height holding half the solid, see bulk_solid_fraction); the
 packing fraction is the mean over the bulk, one diameter away from the bottom wall
 and two below the surface. In 2D the area fraction of the disks (pi d^2/4 per
 particle) is reported as well: it is 3/2 of the slab volume fraction.
@@ -46,6 +47,24 @@ def solid_fraction_profile(scene: Scene, frame: ParticleFrame, bin_m: float | No
     return edges, sums / cell
 
 
+def bulk_solid_fraction(phi: np.ndarray, centres: np.ndarray, diameter_m: float) -> float:
+    """The bed's bulk packing: the median of the occupied bins below the height that holds half the solid.
+
+    The bed holds most of the grains even in intense saltation, so the lower half of the solid
+    volume lies in the bed, however high the highest grain flies; the bin at the floor (packed
+    against the wall) is left out when there are others.
+    """
+    phi = np.asarray(phi, dtype=float)
+    total = phi.sum()
+    if total <= 0:
+        return 0.0
+    half_height = centres[int(np.searchsorted(np.cumsum(phi), 0.5 * total))]
+    sel = (phi > 0) & (centres <= half_height)
+    inner = sel & (centres > diameter_m)
+    sel = inner if inner.any() else sel
+    return float(np.median(phi[sel]))
+
+
 def measure_bed(scene: Scene, frame: ParticleFrame) -> BedMeasure:
     d = scene.particles.diameter_m
     edges, phi = solid_fraction_profile(scene, frame)
@@ -54,8 +73,7 @@ def measure_bed(scene: Scene, frame: ParticleFrame) -> BedMeasure:
     if not occupied.any():
         return BedMeasure(edges, phi, 0.0, 0.0, 0.0, None)
     top_bin = int(np.nonzero(occupied)[0].max())
-    lower = phi[: max(top_bin // 2, 1) + 1]
-    bulk_guess = float(np.median(lower[lower > 0])) if np.any(lower > 0) else float(phi.max())
+    bulk_guess = bulk_solid_fraction(phi, centres, d)
     below = np.nonzero(phi < 0.5 * bulk_guess)[0]
     below = below[centres[below] > d]
     surface_bin = int(below[0]) if below.size else top_bin + 1

@@ -43,6 +43,7 @@ from .contact_theory import (
 from .dem.reference.forces import contact_law
 from .output.contacts import read_contacts
 from .output.particles import ParticleFrame, iter_particles, read_particles
+from .placement import particle_total
 from .scene import Scene, load_scene, resolve_scene_path
 from .scene.model import HertzContact
 
@@ -457,8 +458,9 @@ def compare_settling(scene: Scene, run_dirs: dict[str, Path], report: CompareRep
                            "at most one bin (one diameter) apart: the profile's resolution"))
     counts_l = last["liggghts"].count
     counts_r = last["reference"].count
-    report.rows.append(Row("particles at the end", counts_l, counts_r, scene.particles.count,
-                           float(max(abs(counts_l - counts_r), abs(counts_r - scene.particles.count))), 0.0))
+    n_all = particle_total(scene)
+    report.rows.append(Row("particles at the end", counts_l, counts_r, n_all,
+                           float(max(abs(counts_l - counts_r), abs(counts_r - n_all))), 0.0))
     if scene.output.contacts:
         top = max(bl.surface_height_m, br.surface_height_m) + 2 * d
         edges = np.arange(0.0, top + d, d)

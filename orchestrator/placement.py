@@ -3,19 +3,30 @@
 ``random`` picks distinct sites of a lattice whose spacing exceeds the diameter and
 jitters each inside its own site, so particles never overlap and fill the region
 uniformly in O(N). ``lattice`` fills sites in order from the bottom.
+
+Frozen grains are atom type 2 (the scene's mobile grains type 1): with ``[bed]
+frozen_below_m`` the scene's own particles starting at or below that height, with ``[bed]
+rough_layer_m`` the generated layer of :mod:`orchestrator.bed_layer`, appended after the
+``particles.count`` mobile grains (ids count + 1 ...). Both DEM solvers freeze exactly the
+type-2 grains: never integrated, velocity and spin zero.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Optional
 
 import numpy as np
 
+from .bed_layer import scene_layer
 from .errors import SceneError
 from .scene import Scene
 
 SITE_SPACING = 1.05
 """Lattice spacing in diameters; the rest of the site is jitter room."""
+MOBILE_TYPE = 1
+FROZEN_TYPE = 2
+"""LIGGGHTS atom type of the grains that never move (frozen bed, generated rough layer)."""
 
 
 @dataclass(frozen=True)
@@ -23,6 +34,37 @@ class InitialState:
     position_m: np.ndarray  # (N, 3)
     velocity_m_s: np.ndarray  # (N, 3)
     angular_velocity_rad_s: np.ndarray  # (N, 3)
+    atom_type: Optional[np.ndarray] = None  # (N,) MOBILE_TYPE or FROZEN_TYPE; None: all mobile
+
+    @property
+    def count(self) -> int:
+        return int(self.position_m.shape[0])
+
+    @property
+    def types(self) -> np.ndarray:
+        if self.atom_type is None:
+            return np.full(self.count, MOBILE_TYPE, dtype=np.int64)
+        return np.asarray(self.atom_type, dtype=np.int64)
+
+    @property
+    def frozen(self) -> np.ndarray:
+        """(N,) True for the grains that never move."""
+        return self.types == FROZEN_TYPE
+
+
+def particle_total(scene: Scene) -> int:
+    """Every particle of the run: the scene's ``particles.count`` plus a generated rough layer."""
+    layer = scene_layer(scene)
+    return scene.particles.count + (layer.count if layer is not None else 0)
+
+
+def mobile_floor_m(scene: Scene) -> float:
+    """Lowest centre height a mobile grain may start at: on the floor, or one radius above a
+    generated rough layer (whose grains all lie below ``bed.rough_layer_m``)."""
+    r = scene.particles.radius_m
+    if scene.bed is not None and scene.bed.rough_layer_m is not None:
+        return scene.bed.rough_layer_m + r
+    return r if scene.walls.bottom else 0.0
 
 
 def fill_region(scene: Scene) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
@@ -33,6 +75,8 @@ def fill_region(scene: Scene) -> tuple[tuple[float, float], tuple[float, float],
     x = (r, dom.length_x_m - r) if not dom.periodic_x else (0.0, dom.length_x_m)
     y0 = p.fill_y_min_m if p.fill_y_min_m is not None else r
     y0 = max(y0, r) if scene.walls.bottom else y0
+    if scene.bed is not None and scene.bed.rough_layer_m is not None:
+        y0 = max(y0, mobile_floor_m(scene))  # the scene refuses a fill_y_min_m inside the layer
     y1 = p.fill_y_max_m if p.fill_y_max_m is not None else dom.height_y_m - r
     if dom.dimension == "2d":
         z = (0.0, 0.0)
@@ -44,6 +88,36 @@ def fill_region(scene: Scene) -> tuple[tuple[float, float], tuple[float, float],
 
 
 def initial_state(scene: Scene, source: str = "<scene>") -> InitialState:
+    """Every particle at t = 0: the scene's mobile grains (ids 1..count), then the generated
+    rough layer, if any; frozen grains have type FROZEN_TYPE and no velocity or spin."""
+    state = _mobile_state(scene, source)
+    bed = scene.bed
+    if bed is None:
+        return state
+    if bed.frozen_below_m is not None:
+        types = np.where(state.position_m[:, 1] <= bed.frozen_below_m, FROZEN_TYPE, MOBILE_TYPE)
+        return _freeze(replace(state, atom_type=types))
+    layer = scene_layer(scene)
+    m = layer.count
+    types = np.concatenate([state.types, np.full(m, FROZEN_TYPE, dtype=np.int64)])
+    return _freeze(InitialState(
+        np.concatenate([state.position_m, layer.position_m]),
+        np.concatenate([state.velocity_m_s, np.zeros((m, 3))]),
+        np.concatenate([state.angular_velocity_rad_s, np.zeros((m, 3))]),
+        types,
+    ))
+
+
+def _freeze(state: InitialState) -> InitialState:
+    frozen = state.frozen
+    vel = state.velocity_m_s.copy()
+    omg = state.angular_velocity_rad_s.copy()
+    vel[frozen] = 0.0
+    omg[frozen] = 0.0
+    return replace(state, velocity_m_s=vel, angular_velocity_rad_s=omg)
+
+
+def _mobile_state(scene: Scene, source: str) -> InitialState:
     p = scene.particles
     n = p.count
     if p.placement == "explicit":
@@ -115,10 +189,11 @@ def _check_inside(scene: Scene, pos: np.ndarray, source: str) -> None:
     for i, (x, y, z) in enumerate(pos):
         if not (0.0 <= x <= dom.length_x_m):
             problems.append(f"particles.explicit[{i}].position_m x = {x} is outside [0, {dom.length_x_m}]")
-        lo = r if scene.walls.bottom else 0.0
+        lo = mobile_floor_m(scene)
         hi = dom.height_y_m - (r if scene.walls.top else 0.0)
         if not (lo <= y <= hi):
-            problems.append(f"particles.explicit[{i}].position_m y = {y} is outside [{lo:g}, {hi:g}]")
+            above = " (mobile grains start one radius above bed.rough_layer_m)" if lo > scene.particles.radius_m else ""
+            problems.append(f"particles.explicit[{i}].position_m y = {y} is outside [{lo:g}, {hi:g}]{above}")
         if dom.dimension == "3d" and not (0.0 <= z <= scene.depth_m):
             problems.append(f"particles.explicit[{i}].position_m z = {z} is outside [0, {scene.depth_m}]")
     if problems:

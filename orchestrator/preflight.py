@@ -10,7 +10,10 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
+import numpy as np
+
 from .contact_theory import characteristic_impact_speed_m_s, contact_numbers
+from .placement import initial_state
 from .scene import Scene
 from .scene.model import HertzContact, HookeStiffnessContact
 
@@ -124,8 +127,8 @@ def _bed_depth_m(scene: Scene, solid_fraction: float) -> float:
 
 
 def _frozen_bed(scene: Scene) -> list[Finding]:
-    if scene.bed is None:
-        return []
+    if scene.bed is None or scene.bed.frozen_below_m is None:
+        return []  # a generated rough layer lies under the mobile grains: it freezes none of them
     # a loose random bed (solid fraction 0.55) is as thick as the particles allow at most
     bed_h = _bed_depth_m(scene, 0.55)
     frozen = scene.bed.frozen_below_m
@@ -134,7 +137,11 @@ def _frozen_bed(scene: Scene) -> list[Finding]:
         f" suggested frozen_below_m <= {0.3 * bed_h:.3g} m (a third of the bed)"
     )
     if frozen >= bed_h:
-        return [Finding("error", "frozen-bed", msg + ": every particle would be frozen")]
+        every = bool(np.all(initial_state(scene).frozen))
+        if every and scene.coupling is not None:
+            return [Finding("warning", "frozen-bed", msg + ": every particle is frozen (a fixed bed under the gas)")]
+        if every or scene.coupling is None:
+            return [Finding("error", "frozen-bed", msg + ": every particle would be frozen")]
     if frozen > 0.5 * bed_h:
         return [Finding("warning", "frozen-bed", msg)]
     return []
@@ -145,15 +152,19 @@ def _deep_bed(scene: Scene) -> list[Finding]:
     if scene.gas.turbulence != "k-epsilon":
         return []
     p = scene.particles
-    depth = _bed_depth_m(scene, DENSE_SLAB_FRACTION)
+    mobile = _bed_depth_m(scene, DENSE_SLAB_FRACTION)
+    layer = scene.bed.rough_layer_m if scene.bed is not None and scene.bed.rough_layer_m is not None else 0.0
+    depth = mobile + layer  # a generated frozen layer is porous bed to the gas too
     if depth <= DEEP_BED_DIAMETERS * p.diameter_m:
         return []
+    on = f" on the {layer:.3g} m frozen layer" if layer else ""
+    fit = max(DEEP_BED_DIAMETERS * p.diameter_m - layer, 0.0) / mobile
     return [Finding("warning", "deep-bed", (
-        f"the {p.count} particles make a bed about {depth:.3g} m ({depth / p.diameter_m:.0f} d) deep: standard"
+        f"the {p.count} particles{on} make a bed about {depth:.3g} m ({depth / p.diameter_m:.0f} d) deep: standard"
         " k-epsilon does not feel the surface of a porous bed, the wind's log-law origin sinks below it and the"
         " top grains see little wind (seed case: z0 = 12.8 mm = 39 d, 2.5 m/s 1.8 mm above the bed at"
         f" u* = 3.5 m/s), so saltation may not start; a bed of at most {DEEP_BED_DIAMETERS:.0f} d"
-        f" ({p.count * DEEP_BED_DIAMETERS * p.diameter_m / depth:.0f} particles here) is safer; `sandstorm report`"
+        f" ({p.count * fit:.0f} particles here) is safer; `sandstorm report`"
         " prints the log-law fit of the wind"))]
 
 

@@ -12,10 +12,29 @@ from .errors import PreflightError, SandstormError
 from .preflight import preflight
 from .progress import RunProgress
 from .rundir import prepare_run_dir, render_run_files, write_files
+from .saltation import measure_saltation
 from .scene import load_scene, resolve_scene_path
+from .stats.bedwind import wind_over_bed
 from .summary import summarise, write_summary
 
 STALE_OUTPUTS = ("post", "particles.pvd", "summary.json")
+
+
+def air_and_sand(scene, run_dir: Path) -> dict:
+    """What a coupled run's summary says about the grains in the air and the wind over the bed."""
+    out: dict = {}
+    salt = measure_saltation(scene, run_dir)
+    if salt is not None:
+        out.update(salt.as_dict(), saltation_line=salt.line())
+    wind = wind_over_bed(scene, run_dir)
+    if wind is not None:
+        f = wind.fit
+        out.update(
+            wind_u_star_fit_m_s=f.u_star_m_s, wind_z0_m=f.z0_m, wind_origin_depth_m=f.origin_depth_m,
+            wind_reference=wind.reference, wind_reference_height_m=wind.crest_m, wind_kappa=f.kappa,
+            wind_line=wind.line(),
+        )
+    return out
 
 
 def default_run_dir(scene_name: str) -> Path:
@@ -88,6 +107,7 @@ def run_scene(
         from .coupling.summary import coupled_summary
 
         summary.update(coupled_summary(scene, coupled))
+        summary.update(air_and_sand(scene, run_dir))
     summary["run_dir"] = str(run_dir)
     write_summary(run_dir, summary)
     return summary

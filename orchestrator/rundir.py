@@ -16,6 +16,7 @@ from typing import Mapping
 from . import __version__
 from .contact_theory import contact_numbers
 from .dem.liggghts.deck import liggghts_density, steps_every
+from .bed_layer import scene_layer
 from .effects import resolve_effects
 from .errors import SandstormError
 from .gas.initial import scene_start
@@ -40,6 +41,10 @@ def derived_numbers(scene: Scene) -> dict:
         / scene.particles.density_kg_m3
         / (scene.domain.length_x_m * scene.domain.height_y_m * scene.depth_m),
     )
+    layer = scene_layer(scene)
+    if layer is not None:
+        out.update(layer.as_dict())
+        out.update(particles_total=scene.particles.count + layer.count)
     if scene.gas is not None:
         out.update(top_shear_stress_pa=scene.gas.shear_stress_pa, friction_velocity_m_s=scene.gas.u_star_m_s)
     if scene.coupling is not None:

@@ -74,6 +74,9 @@ def summary_lines(summary: dict) -> list[str]:
             f" kg/m/s at the end, {summary['transport_rate_mean_second_half_kg_m_s']:.4g} on average over the"
             f" second half (transport.csv); momentum exchange balanced to {summary['max_momentum_imbalance']:.1e}"
         )
+    for key in ("saltation_line", "wind_line"):
+        if key in summary:
+            lines.append(summary[key])
     if "final_contacts" in summary:
         lines.append(
             f"contacts: {summary['final_contacts']} (coordination number {summary['final_coordination_number']:.2f})"

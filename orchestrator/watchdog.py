@@ -9,7 +9,7 @@ a LIGGGHTS snapshot or the worker's exchanged state).
 What it checks, and the bound it uses:
 
 - particle state (positions, velocities): every value finite; no particle lost (the count
-  stays at ``particles.count``; a non-periodic coordinate outside the box is lost too);
+  stays at ``particles.count`` plus any generated rough layer; a non-periodic coordinate outside the box is lost too);
   no particle faster than ``SPEED_FACTOR`` x the largest speed the scene can reach
   (:func:`speed_bound_m_s`: ``contact_theory.characteristic_impact_speed_m_s``, which
   already holds free fall over the box height, the initial speeds and 3 u*, raised to the
@@ -218,7 +218,9 @@ class Watchdog:
                  gas_log: Optional[Path] = None, mesh=None):
         self.scene = scene
         self.run_dir = Path(run_dir) if run_dir is not None else None
-        self.n0 = scene.particles.count
+        from .placement import particle_total
+
+        self.n0 = particle_total(scene)  # the mobile grains and any generated frozen layer
         self.speed_bound = float(speed_bound) if speed_bound is not None else speed_bound_m_s(scene)
         self.gas_speed_bound = gas_speed_bound_m_s(scene)
         self.report = WatchdogReport()

@@ -33,6 +33,9 @@ def _variants():
     v["bed"] = {"frozen_below_m": 0.001}
     out["frozen-bed"] = v
     v = copy.deepcopy(base)
+    v["bed"] = {"rough_layer_m": 0.001}
+    out["rough-bed"] = v
+    v = copy.deepcopy(base)
     v["particles"]["rotation"] = False
     out["no-rotation"] = v
     v = copy.deepcopy(base)
@@ -94,7 +97,22 @@ def test_rotation_off_uses_plain_nve():
 def test_frozen_bed_integrates_only_mobile():
     deck = render_deck(VARIANTS["frozen-bed"])
     assert "fix             integrate mobile nve/sphere" in deck
-    assert "block INF INF INF 0.001 INF INF" in deck
+    # one mechanism for every frozen grain: atom type 2, chosen when the data file is written
+    assert re.search(r"^group\s+frozen type 2$", deck, re.M)
+    assert "region" not in deck
+    v = case_dict("settling")
+    v["bed"] = {"frozen_below_m": 0.004}
+    scene = scene_from_dict(v)
+    data = render_data_file(scene, initial_state(scene))
+    rows = [ln.split() for ln in data.split("Atoms")[1].split("Velocities")[0].strip().splitlines()]
+    below = [float(r[5]) <= 0.004 for r in rows]
+    assert 0 < sum(below) < len(rows) and [r[1] for r in rows] == ["2" if b else "1" for b in below]
+
+
+def test_scene_without_bed_has_one_atom_type():
+    deck = render_deck(VARIANTS["settling"])
+    assert "peratomtypepair 1 1500.0\n" in deck and "frozen" not in deck
+    assert "1 atom types" in render_data_file(VARIANTS["settling"], initial_state(VARIANTS["settling"]))
 
 
 def test_dry_scene_renders_no_gas_case():

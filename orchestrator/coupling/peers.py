@@ -21,6 +21,7 @@ from ..dem.liggghts.deck import render_deck, steps_every
 from ..errors import SolverFailed, last_lines
 from ..output.contacts import write_contacts
 from ..output.particles import POST_DIR, write_particles
+from ..placement import particle_total
 from ..process import ManagedProcess, exit_text
 from ..scene import Scene
 from .dem_exchange import DemExchange, restart_file_name
@@ -41,7 +42,7 @@ class LiggghtsPeer:
         self.timeout_s = timeout_s
         self.exchange = DemExchange(self.run_dir / DEM_EXCHANGE_DIR)
         self.proc: ManagedProcess | None = None
-        self.n = scene.particles.count
+        self.n = particle_total(scene)
         self.timing = {"write_s": 0.0, "wait_s": 0.0, "read_s": 0.0}
 
     def write_input(self) -> None:

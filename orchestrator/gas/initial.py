@@ -10,8 +10,8 @@ stress. A coupled run instead starts from the log law of its closure over the in
 
 with z0 = d/30 (Bagnold's grain roughness) and the kappa of the closure in force. y_s is the
 top of the packed bed the grains make: the smaller of the highest grain top and the height
-of the scene's grains packed at the solid fraction PHI_MAX over the floor (grains released
-as a cloud fall onto that bed). The closure then relaxes this profile to its own.
+of the mobile grains packed at the solid fraction PHI_MAX over the floor or the frozen grains
+(grains released as a cloud fall onto that bed). The closure then relaxes this profile to its own.
 """
 
 from __future__ import annotations
@@ -38,18 +38,24 @@ class DevelopedStart:
     """what run.json states about the start"""
 
 
-def bed_surface_m(scene: Scene, positions_m: np.ndarray) -> float:
-    """Height of the initial bed surface (m): see the module docstring."""
+def bed_surface_m(scene: Scene, positions_m: np.ndarray, frozen: np.ndarray | None = None) -> float:
+    """Height of the initial bed surface (m): see the module docstring. Frozen grains stay where
+    they are: the mobile grains pack on top of the highest of them."""
     p = scene.particles
     if positions_m.size == 0:
         return 0.0
-    grains_top = float(positions_m[:, 1].max() + p.radius_m)
-    solid_volume = p.count * p.mass_kg / p.density_kg_m3
-    packed = solid_volume / (PHI_MAX * scene.domain.length_x_m * scene.depth_m)
+    y = positions_m[:, 1]
+    frozen = np.zeros(y.size, dtype=bool) if frozen is None else np.asarray(frozen, dtype=bool)
+    grains_top = float(y.max() + p.radius_m)
+    if frozen.all():
+        return grains_top
+    floor = float(y[frozen].max() + p.radius_m) if frozen.any() else 0.0
+    solid_volume = int((~frozen).sum()) * p.mass_kg / p.density_kg_m3
+    packed = floor + solid_volume / (PHI_MAX * scene.domain.length_x_m * scene.depth_m)
     return min(grains_top, packed)
 
 
-def developed_start(scene: Scene, positions_m: np.ndarray) -> DevelopedStart | None:
+def developed_start(scene: Scene, positions_m: np.ndarray, frozen: np.ndarray | None = None) -> DevelopedStart | None:
     """The log-law start of a coupled scene's gas, or None (gas-only scenes, still or laminar air)."""
     gas = scene.gas
     if scene.coupling is None or gas is None or not is_turbulent(gas.turbulence) or gas.u_star_m_s <= 0:
@@ -57,7 +63,7 @@ def developed_start(scene: Scene, positions_m: np.ndarray) -> DevelopedStart | N
     kappa = log_law_kappa(gas.turbulence)
     u_star = gas.u_star_m_s
     z0 = BAGNOLD_Z0_DIAMETERS * scene.particles.diameter_m
-    y_s = bed_surface_m(scene, positions_m)
+    y_s = bed_surface_m(scene, positions_m, frozen)
     y = block_mesh(scene).centres()[:, 1]
     above = np.maximum(y - y_s, 0.0)
     u = np.zeros((y.size, 3))
@@ -83,4 +89,5 @@ def scene_start(scene: Scene) -> DevelopedStart | None:
     """The developed start of the scene's gas over its own initial grains (see developed_start)."""
     if scene.coupling is None or scene.gas is None:
         return None
-    return developed_start(scene, initial_state(scene).position_m)
+    state = initial_state(scene)
+    return developed_start(scene, state.position_m, state.frozen)

@@ -13,7 +13,7 @@ import re
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
+from typing import Iterator, Optional
 
 import numpy as np
 
@@ -37,10 +37,17 @@ class ParticleFrame:
     angular_velocity_rad_s: np.ndarray  # (N, 3)
     radius_m: np.ndarray  # (N,)
     mass_kg: np.ndarray  # (N,)
+    type: Optional[np.ndarray] = None  # (N,) atom type (2: frozen); None: all type 1
 
     @property
     def count(self) -> int:
         return int(self.id.size)
+
+    @property
+    def types(self) -> np.ndarray:
+        if self.type is None:
+            return np.ones(self.count, dtype=np.int64)
+        return np.asarray(self.type, dtype=np.int64)
 
 
 def step_files(run_dir: Path, pattern: re.Pattern) -> list[tuple[int, Path]]:
@@ -89,6 +96,7 @@ def read_particles(path: Path, step: int | None = None) -> ParticleFrame:
         angular_velocity_rad_s=np.asarray(pd["omega"], dtype=float)[order],
         radius_m=np.asarray(pd["radius"], dtype=float)[order],
         mass_kg=np.asarray(pd["mass"], dtype=float)[order],
+        type=np.asarray(pd["type"]).astype(np.int64)[order],
     )
     if frame.position_m.shape != (ids.size, 3):
         raise ResultReadError(f"particle file {path}: positions have shape {frame.position_m.shape}")
@@ -133,7 +141,7 @@ def write_particles(path: Path, frame: ParticleFrame) -> None:
     if n:
         mesh.verts = np.column_stack([np.ones(n, dtype=np.int64), np.arange(n, dtype=np.int64)]).ravel()
     mesh.point_data["id"] = np.asarray(frame.id, dtype=np.int32)
-    mesh.point_data["type"] = np.ones(n, dtype=np.int32)
+    mesh.point_data["type"] = np.asarray(frame.types, dtype=np.int32)
     mesh.point_data["mass"] = np.asarray(frame.mass_kg, dtype=float)
     mesh.point_data["v"] = np.asarray(frame.velocity_m_s, dtype=float)
     mesh.point_data["f"] = np.asarray(frame.force_n, dtype=float)

@@ -174,8 +174,32 @@ class Walls(_Frozen):
     top: bool = False
 
 
+ROUGH_LAYER_MAX_HEIGHT_FRACTION = 0.5
+"""bed.rough_layer_m may fill at most this fraction of the domain height."""
+
+
 class Bed(_Frozen):
-    frozen_below_m: Positive = Field(description="particles whose centre starts below this height never move")
+    """A fixed bed: grains that never move. Either the scene's own particles below a height
+    (``frozen_below_m``) or a generated layer of extra grains under them (``rough_layer_m``)."""
+
+    frozen_below_m: Optional[Positive] = Field(
+        None, description="particles whose centre starts below this height never move"
+    )
+    rough_layer_m: Optional[Positive] = Field(
+        None,
+        description="thickness of a generated layer of frozen grains (random dense packing of the"
+        " particles' diameter, extra to particles.count) under the mobile bed",
+    )
+
+    @model_validator(mode="after")
+    def _check(self) -> "Bed":
+        if (self.frozen_below_m is None) == (self.rough_layer_m is None):
+            raise ValueError(
+                "give exactly one of frozen_below_m (freeze the scene's own particles starting below a"
+                " height) and rough_layer_m (generate a frozen layer of that thickness under them)"
+                f" (got frozen_below_m = {self.frozen_below_m}, rough_layer_m = {self.rough_layer_m})"
+            )
+        return self
 
 
 class GasMesh(_Frozen):
@@ -196,10 +220,10 @@ class Gas(_Frozen):
         " damping of k and epsilon and a bed-aware length limiter), 'mixing-length' (length integrated up"
         " each column), 'laminar'; default: 'mixing-length' with [coupling], 'k-epsilon' without",
     )
-    mixing_length: Literal["solid-fraction", "air-velocity"] = Field(
-        "solid-fraction",
-        description="mixing-length closure only: the length grows with the clear fraction (Li & Sawamoto"
-        " 1995) or with the local air velocity (Duran, Andreotti & Claudin 2012)",
+    mixing_length: Literal["air-velocity", "solid-fraction"] = Field(
+        "air-velocity",
+        description="mixing-length closure only: the length grows with the local air velocity (Duran,"
+        " Andreotti & Claudin 2012) or with the clear fraction (Li & Sawamoto 1995)",
     )
     top_shear_stress_pa: Optional[NonNegative] = Field(None, description="0 for still air")
     friction_velocity_m_s: Optional[Positive] = None
@@ -302,10 +326,12 @@ class Scene(_Frozen):
                     f"output.checkpoint_interval_s = {ck} must be a whole multiple of"
                     f" output.particles_interval_s = {self.output.particles_interval_s} (the gas writes its fields then)"
                 )
-        if self.bed is not None and self.bed.frozen_below_m >= dom.height_y_m:
+        if self.bed is not None and self.bed.frozen_below_m is not None and self.bed.frozen_below_m >= dom.height_y_m:
             raise ValueError(
                 f"bed.frozen_below_m = {self.bed.frozen_below_m} must be below domain.height_y_m = {dom.height_y_m}"
             )
+        if self.bed is not None and self.bed.rough_layer_m is not None:
+            self._check_rough_layer()
         if self.coupling is not None and self.gas is None:
             raise ValueError("[coupling] needs a [gas] section: there is no gas to couple to")
         if self.coupling is not None:
@@ -324,6 +350,53 @@ class Scene(_Frozen):
                     f"particles.fill_y_max_m = {top} puts particles through the top wall at {dom.height_y_m}"
                 )
         return self
+
+    def _check_rough_layer(self) -> None:
+        """The generated layer must hold at least one grain, leave room above it, and lie under
+        the mobile grains' fill region."""
+        t = self.bed.rough_layer_m
+        d = self.particles.diameter_m
+        dom = self.domain
+        p = self.particles
+        if t < d:
+            raise ValueError(f"bed.rough_layer_m = {t} must be at least one particle diameter ({d:g} m)")
+        if t > ROUGH_LAYER_MAX_HEIGHT_FRACTION * dom.height_y_m:
+            raise ValueError(
+                f"bed.rough_layer_m = {t} must be at most {ROUGH_LAYER_MAX_HEIGHT_FRACTION:g} x domain.height_y_m"
+                f" = {ROUGH_LAYER_MAX_HEIGHT_FRACTION * dom.height_y_m:g} m (the mobile grains and the air need the rest)"
+            )
+        if not dom.periodic_x:
+            raise ValueError(
+                f"bed.rough_layer_m = {t} needs domain.periodic_x = true (the layer is generated periodic in x)"
+            )
+        if dom.dimension == "3d" and dom.z_boundary != "periodic":
+            raise ValueError(
+                f"bed.rough_layer_m = {t} needs domain.z_boundary = 'periodic' in 3D (the layer is generated"
+                f" periodic in z; got '{dom.z_boundary}'); with z walls freeze grains with bed.frozen_below_m"
+            )
+        lowest = t + p.radius_m
+        if p.placement == "explicit":
+            low = [i for i, e in enumerate(p.explicit) if e.position_m[1] < lowest]
+            if low:
+                i = low[0]
+                raise ValueError(
+                    f"particles.explicit[{i}].position_m y = {p.explicit[i].position_m[1]} lies in the generated"
+                    f" bed layer: with bed.rough_layer_m = {t} every particle starts at y >= {lowest:g} m"
+                    f" ({len(low)} particle{'s' if len(low) > 1 else ''} below)"
+                )
+        else:
+            if p.fill_y_min_m is not None and p.fill_y_min_m < lowest:
+                raise ValueError(
+                    f"particles.fill_y_min_m = {p.fill_y_min_m} lies in the generated bed layer: with"
+                    f" bed.rough_layer_m = {t} the mobile grains start at least one radius above it,"
+                    f" fill_y_min_m >= {lowest:g} m (or leave fill_y_min_m out)"
+                )
+            top = p.fill_y_max_m if p.fill_y_max_m is not None else dom.height_y_m - p.radius_m
+            if top <= lowest:
+                raise ValueError(
+                    f"particles.fill_y_max_m = {top} leaves no room above the generated bed layer: with"
+                    f" bed.rough_layer_m = {t} it must be above {lowest:g} m"
+                )
 
     @property
     def depth_m(self) -> float:

@@ -157,12 +157,13 @@ def _run(scene: Scene, run_dir: Path, dem: str) -> dict:
 def _snapshot_metrics(scene: Scene, run_dir: Path, watch: Watchdog, gas_speed: Optional[float]) -> dict:
     """Energy, overlaps, speeds and counts over every snapshot; the watchdog checks each one."""
     from ..output.particles import iter_particles
+    from ..placement import particle_total
 
     p = scene.particles
     m = p.mass_kg
     inertia = p.inertia_kg_m2
     g = scene.gravity.acceleration_m_s2 if scene.gravity is not None else 0.0
-    n0 = p.count
+    n0 = particle_total(scene)  # with any generated frozen layer
     e_rest = n0 * m * g * p.radius_m if (g and scene.walls.bottom) else 0.0
     energies, vmax, ovl, counts, vx = [], 0.0, 0.0, [], []
     last_ovl = float("nan")
@@ -186,7 +187,7 @@ def _snapshot_metrics(scene: Scene, run_dir: Path, watch: Watchdog, gas_speed: O
     e_wind = 0.0
     if gas_speed is not None:
         fall = math.sqrt(2.0 * g * scene.domain.height_y_m)
-        e_wind = 0.5 * n0 * m * (gas_speed + fall) ** 2
+        e_wind = 0.5 * p.count * m * (gas_speed + fall) ** 2  # frozen grains take up none
     denom = e[0] - e_rest + e_wind if e.size else float("nan")
     ratio = float(np.max(e - e_rest) / denom) if e.size and denom > 0 else (0.0 if e.size else float("nan"))
     return {

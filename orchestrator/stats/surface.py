@@ -5,8 +5,8 @@ the window average and refined by interpolation):
 
 1. solid fraction profile phi(y): particle volume per bin volume, averaged over
    the window's snapshots, in bins one particle diameter tall (whole base bins);
-2. bulk value: the median of the non-empty bins in the lower half of the
-   occupied height range;
+2. bulk value: the median of the non-empty bins below the height that holds half the
+   solid volume (orchestrator.bed.bulk_solid_fraction: the bed, however high grains fly);
 3. surface y_s: the lowest height above one diameter from the bottom where
    phi falls to half the bulk value, linearly interpolated between the centres
    of the last bin above and the first bin below that level.
@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..bed import bulk_solid_fraction
 from .grid import BaseGrid
 
 
@@ -44,8 +45,7 @@ def find_surface(grid: BaseGrid, volume_sums: np.ndarray, snapshots: int, length
     if occupied.size == 0:
         return Surface(0.0, 0.0, centres, phi)
     top = int(occupied.max())
-    lower = phi[: max(top // 2, 1) + 1]
-    bulk = float(np.median(lower[lower > 0])) if np.any(lower > 0) else float(phi.max())
+    bulk = bulk_solid_fraction(phi, centres, diameter_m)
     half = 0.5 * bulk
     below = np.nonzero((phi < half) & (centres > diameter_m))[0]
     if below.size == 0:

@@ -118,9 +118,12 @@ Foam::tmp<Foam::scalarField> Foam::bedColumns::velocityLength
             {
                 for (int i = 0; i < sub; ++i)
                 {
-                    // midpoint (RK2) step
-                    const scalar sm = s + 0.5*h*slope(s, a);
-                    s += h*slope(sm, a);
+                    // classical fourth-order Runge-Kutta step
+                    const scalar k1 = slope(s, a);
+                    const scalar k2 = slope(s + 0.5*h*k1, a);
+                    const scalar k3 = slope(s + 0.5*h*k2, a);
+                    const scalar k4 = slope(s + h*k3, a);
+                    s += h*(k1 + 2*k2 + 2*k3 + k4)/6;
                 }
                 if (half == 0)
                 {

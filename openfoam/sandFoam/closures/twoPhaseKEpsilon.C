@@ -44,7 +44,7 @@ twoPhaseKEpsilon<BasicTurbulenceModel>::twoPhaseKEpsilon
         dimensioned<scalar>::lookupOrAddToDict("rhoFluid", this->coeffDict_, 1.2)
     ),
     kappa_(this->coeffDict_.template lookupOrDefault<scalar>("kappa", 0.41)),
-    phiMax_(this->coeffDict_.template lookupOrDefault<scalar>("phiMax", 0.55)),
+    Rc_(this->coeffDict_.template lookupOrDefault<scalar>("Rc", 7.0)),
     columns_(this->mesh_)
 {
     if (type == typeName)
@@ -134,9 +134,13 @@ template<class BasicTurbulenceModel>
 void twoPhaseKEpsilon<BasicTurbulenceModel>::correctNut()
 {
     const scalar Cmu = this->Cmu_.value();
+    const scalar nu = gAverage(this->nu()().primitiveField());
     const scalarField lb
     (
-        columns_.clearLength(field("alpha").primitiveField(), kappa_, phiMax_)
+        columns_.velocityLength
+        (
+            mag(this->U_.primitiveField()), nu, kappa_, Rc_
+        )
     );
     const scalarField& k = this->k_.primitiveField();
     const scalarField& eps = this->epsilon_.primitiveField();
@@ -167,7 +171,7 @@ bool twoPhaseKEpsilon<BasicTurbulenceModel>::read()
         rhoSolid_.readIfPresent(this->coeffDict());
         rhoFluid_.readIfPresent(this->coeffDict());
         this->coeffDict().readIfPresent("kappa", kappa_);
-        this->coeffDict().readIfPresent("phiMax", phiMax_);
+        this->coeffDict().readIfPresent("Rc", Rc_);
         return true;
     }
     return false;

@@ -21,16 +21,18 @@ Description
     Length-scale limiter: damping alone leaves the k-epsilon length, and so
     nu_t, far too large just above the bed on grids of a few grain diameters
     (measured in this project: 25 x kappa u* h). The eddy viscosity is capped
-    at the value of a mixing length counted from the bed:
-        nu_t = min(Cmu k^2/epsilon, Cmu^(1/4) sqrt(k) l_b),
-        l_b = kappa integral_0^y max(0, 1 - phi/phiMax) dy'
-    (the clear height above the bottom, so l_b -> kappa (y - y_bed) over a
-    packed bed and kappa y over a bare wall), the limiter l <= kappa (y - y_bed)
-    of near-wall length-scale corrections, with the bed surface defined by the
-    solid fraction.
+    at the value of the mixing length grown from the bed:
+        nu_t = min(Cmu k^2/epsilon, Cmu^(1/4) sqrt(k) l_b)
+    with l_b the length of Duran, Andreotti & Claudin (2012),
+    dl/dy = kappa (1 - exp(-sqrt(|U| l/(Rc nu)))) from the bottom (bedColumns):
+    it cannot grow where the drag stops the air, so l_b -> kappa (y - y_bed)
+    above a bed and inside it stays near zero. This is the limiter
+    l <= kappa (y - y_bed) of near-wall length-scale corrections, with the
+    bed's surface found by the air itself; in a log layer
+    Cmu^(1/4) sqrt(k) = u* and the cap is the log law's kappa u* (y - y_bed).
 
     Coefficients (RAS dictionary twoPhaseKEpsilonCoeffs): those of kEpsilon
-    and B, C3eps, rhoSolid, rhoFluid, kappa, phiMax.
+    and B, C3eps, rhoSolid, rhoFluid, kappa, Rc.
 \*---------------------------------------------------------------------------*/
 
 #ifndef twoPhaseKEpsilon_H
@@ -56,7 +58,7 @@ class twoPhaseKEpsilon
         dimensionedScalar rhoSolid_;
         dimensionedScalar rhoFluid_;
         scalar kappa_;
-        scalar phiMax_;
+        scalar Rc_;
 
         bedColumns columns_;
 

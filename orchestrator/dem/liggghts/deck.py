@@ -12,7 +12,7 @@ inertia of a disk (m r^2 / 2).
 from __future__ import annotations
 
 from ...effects import resolve_effects
-from ...placement import InitialState
+from ...placement import FROZEN_TYPE, InitialState
 from ...scene import Scene
 from ...scene.model import HertzContact
 from ...templating import render
@@ -47,6 +47,11 @@ def model_keywords(scene: Scene) -> str:
     return "" if isinstance(scene.contact, HertzContact) else "absolute_damping on"
 
 
+def atom_types(scene: Scene) -> int:
+    """1 (the mobile grains), or 2 when the scene has a frozen bed (its grains are type 2)."""
+    return FROZEN_TYPE if scene.bed is not None else 1
+
+
 def steps_every(interval_s: float, dt_s: float) -> int:
     return max(1, int(round(interval_s / dt_s)))
 
@@ -74,7 +79,9 @@ def deck_context(scene: Scene, restart_file: str | None = None) -> dict:
         "height_m": dom.height_y_m,
         "depth_m": scene.depth_m,
         "g": scene.gravity.acceleration_m_s2 if scene.gravity else 0.0,
-        "frozen_below_m": scene.bed.frozen_below_m if scene.bed else 0.0,
+        "frozen_type": FROZEN_TYPE,
+        "frozen_what": _frozen_what(scene),
+        "atom_types": atom_types(scene),
         "mobile_group": "mobile" if scene.bed else "all",
         "rotation": p.rotation,
         "two_d": dom.dimension == "2d",
@@ -85,6 +92,15 @@ def deck_context(scene: Scene, restart_file: str | None = None) -> dict:
         "dem_steps_per_fluid_step": scene.coupling.dem_steps_per_fluid_step if scene.coupling else 0,
         "restart_file": restart_file,
     }
+
+
+def _frozen_what(scene: Scene) -> str:
+    bed = scene.bed
+    if bed is None:
+        return ""
+    if bed.rough_layer_m is not None:
+        return f"the generated rough layer, {bed.rough_layer_m} m thick"
+    return f"the particles starting with centre at or below y = {bed.frozen_below_m} m"
 
 
 def render_deck(scene: Scene, restart_file: str | None = None) -> str:
@@ -104,7 +120,8 @@ def render_data_file(scene: Scene, state: InitialState) -> str:
     """A LIGGGHTS ``read_data`` file (atom_style granular) holding the initial state."""
     dom = scene.domain
     p = scene.particles
-    n = p.count
+    n = state.count
+    types = state.types
     if dom.dimension == "2d":
         zlo, zhi = -0.5 * SLAB_PERIOD_DIAMETERS * p.diameter_m, 0.5 * SLAB_PERIOD_DIAMETERS * p.diameter_m
     else:
@@ -114,7 +131,7 @@ def render_data_file(scene: Scene, state: InitialState) -> str:
         f"LIGGGHTS data file for scene '{scene.name}' (sandstorm)",
         "",
         f"{n} atoms",
-        "1 atom types",
+        f"{atom_types(scene)} atom types",
         "",
         f"0.0 {dom.length_x_m!r} xlo xhi",
         f"0.0 {dom.height_y_m!r} ylo yhi",
@@ -123,8 +140,8 @@ def render_data_file(scene: Scene, state: InitialState) -> str:
         "Atoms",
         "",
     ]
-    head = f"1 {_g(p.diameter_m)} {_g(rho)}"
-    lines.extend(f"{i + 1} {head} {_row(state.position_m[i])}" for i in range(n))
+    tail = f"{_g(p.diameter_m)} {_g(rho)}"
+    lines.extend(f"{i + 1} {types[i]} {tail} {_row(state.position_m[i])}" for i in range(n))
     lines += ["", "Velocities", ""]
     v, w = state.velocity_m_s, state.angular_velocity_rad_s
     lines.extend(f"{i + 1} {_row(v[i])} {_row(w[i])}" for i in range(n))

@@ -6,9 +6,10 @@ order, pair contacts, walls, gravity, then the external force the caller set
 (:attr:`ReferenceEngine.external_force`, e.g. the drag of a coupler). The first force
 evaluation (LIGGGHTS' ``setup``) does not advance the tangential history.
 
-Frozen bed: particles whose centre starts at or below ``bed.frozen_below_m`` are never
-integrated (velocity zero), as the deck integrates only the ``mobile`` group. They still
-take part in contacts with m* = m/2, as in the deck (no ``fix freeze``).
+Frozen bed: the initial state's type-2 grains (those whose centre starts at or below
+``bed.frozen_below_m``, or the generated layer of ``bed.rough_layer_m``) are never
+integrated (velocity and spin zero), as the deck integrates only the ``mobile`` group. They
+still take part in contacts with m* = m/2, as in the deck (no ``fix freeze``).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import numpy as np
 from ...errors import SolverFailed
 from ...output.contacts import ContactFrame
 from ...output.particles import ParticleFrame
-from ...placement import InitialState, initial_state
+from ...placement import FROZEN_TYPE, MOBILE_TYPE, InitialState, initial_state
 from ...scene import Scene
 from ..liggghts.deck import NEIGHBOUR_SKIN_DIAMETERS
 from .forces import contact_kernel, contact_law
@@ -74,11 +75,15 @@ class ReferenceEngine:
         self.v = np.ascontiguousarray(state.velocity_m_s[:, :D].T, dtype=float)
         w = np.asarray(state.angular_velocity_rad_s, dtype=float)
         self.w = w[:, 2].copy() if self.two_d else np.ascontiguousarray(w.T)
-        if scene.bed is not None:
-            self.mobile = self.x[1] > scene.bed.frozen_below_m
+        if state.atom_type is None and scene.bed is not None and scene.bed.frozen_below_m is not None:
+            self.mobile = self.x[1] > scene.bed.frozen_below_m  # a state given without types
         else:
-            self.mobile = np.ones(n, dtype=bool)
+            self.mobile = ~state.frozen
         self.v[:, ~self.mobile] = 0.0
+        if self.two_d:
+            self.w[~self.mobile] = 0.0
+        else:
+            self.w[:, ~self.mobile] = 0.0
         h = 0.5 * self.dt
         self._kick_v = np.where(self.mobile, h / self.mass, 0.0)
         rot = p.rotation
@@ -272,6 +277,7 @@ class ReferenceEngine:
             angular_velocity_rad_s=self.angular_velocities(),
             radius_m=np.full(n, self.radius),
             mass_kg=np.full(n, self.mass),
+            type=np.where(self.mobile, MOBILE_TYPE, FROZEN_TYPE),
         )
 
     def contact_frame(self) -> ContactFrame:

@@ -20,7 +20,7 @@ from typing import Optional
 from ...errors import SolverFailed
 from ...output.contacts import write_contacts
 from ...output.particles import POST_DIR, write_particles
-from ...placement import InitialState, initial_state
+from ...placement import InitialState, initial_state, particle_total
 from ...scene import Scene
 from ..base import DemResult, DemSolver, ProgressCallback
 from ..liggghts.deck import steps_every
@@ -55,7 +55,8 @@ class ReferenceDem(DemSolver):
         return {
             "solver": self.name,
             "scene": s.name,
-            "particles": p.count,
+            "particles": particle_total(s),
+            "mobile_particles_in_scene": p.count,
             "dimension": s.domain.dimension,
             "dt_s": dt,
             "steps": s.time.steps,
@@ -83,7 +84,7 @@ class ReferenceDem(DemSolver):
         box = self._box()
         t0 = time.perf_counter()
         with open(log_path, "w", buffering=1) as log:
-            log.write(f"reference DEM (NumPy) for scene '{s.name}': {s.particles.count} particles,"
+            log.write(f"reference DEM (NumPy) for scene '{s.name}': {particle_total(s)} particles,"
                       f" {s.domain.dimension}, {s.contact.law}, dt = {dt:g} s, {total} steps\n")
             try:
                 eng = self.create_engine()

@@ -1,0 +1,105 @@
+"""The wind over the bed at the end of a coupled run, as a log law (the resting-bed check).
+
+The gas velocity rows are averaged over the gas time directories of the later part of the
+run and fitted with stats.loglaw (the kappa of the closure in force), above a reference
+height ``crest_m``: for a frozen bed the top of its highest grain, otherwise the bed surface
+of the last snapshot. The fitted origin is then reported as a depth below that reference:
+over a resting grain bed it should lie within about one diameter below the crest, with
+z0 between d/40 and d/8 (Bagnold d/30; Nikuradse k_s = 2-3 d gives d/15-d/10).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..bed import measure_bed
+from ..gas.closure import log_law_kappa
+from ..gas.foamio import read_internal_field, time_dirs
+from ..gas.mesh import block_mesh
+from ..output.particles import particle_files, read_particles
+from ..placement import FROZEN_TYPE
+from ..scene import Scene
+from .loglaw import LogLawFit, fit_log_law
+
+LOWER_D = 3.0
+"""The fit starts this many diameters above the reference height (above the roughness sublayer,
+where the length is still damped; the report's fit starts there too)."""
+UPPER_FRACTION = 0.5
+"""... and ends at this fraction of the domain height (the constant-stress layer)."""
+RESTING_MOBILE_FRACTION = 0.01
+"""A bed is a resting (frozen) one when at most this fraction of its grains are mobile: its
+reference height is then the top of the frozen grains."""
+DEPTH_D = 10.0
+"""The origin is scanned this many diameters below the reference height."""
+
+
+@dataclass(frozen=True)
+class BedWind:
+    fit: LogLawFit
+    crest_m: float
+    reference: str
+    """what crest_m is: 'top of the frozen grains' or 'bed surface of the last snapshot'"""
+    times_s: tuple[float, float]
+    fields: int
+    diameter_m: float
+    imposed_u_star_m_s: float
+    closure: str
+
+    @property
+    def z0_over_d(self) -> float:
+        return self.fit.z0_m / self.diameter_m
+
+    @property
+    def origin_depth_over_d(self) -> float:
+        return self.fit.origin_depth_m / self.diameter_m
+
+    def line(self) -> str:
+        f = self.fit
+        if not f.ok:
+            return f"wind over the bed: no log-law fit ({f.rows} rows above the {self.reference})"
+        return (
+            f"wind over the bed ({self.closure}, {self.fields} gas fields {self.times_s[0]:.3g}-{self.times_s[1]:.3g} s):"
+            f" log law with u* = {f.u_star_m_s:.3g} m/s (imposed {self.imposed_u_star_m_s:.3g}, kappa {f.kappa:.3g}),"
+            f" z0 = {f.z0_m * 1e6:.3g} um = {_in_diameters(self.z0_over_d)}, origin {self.origin_depth_over_d:.2f} d below"
+            f" the {self.reference}"
+        )
+
+
+def wind_over_bed(scene: Scene, run_dir: Path, *, from_fraction: float = 0.5) -> BedWind | None:
+    """The log-law fit of the late gas fields of a coupled run (None without gas fields)."""
+    if scene.gas is None:
+        return None
+    case = Path(run_dir) / "gas"
+    dirs = [(t, p) for t, p in time_dirs(case) if t > 0]
+    if not dirs:
+        return None
+    t_end = dirs[-1][0]
+    chosen = [(t, p) for t, p in dirs if t >= from_fraction * t_end and (p / "U").is_file()]
+    mesh = block_mesh(scene)
+    u = np.mean([mesh.by_rows(read_internal_field(p / "U", mesh.n_cells)[:, 0]) for _, p in chosen], axis=0)
+    crest, reference = _reference_height(scene, Path(run_dir))
+    d = scene.particles.diameter_m
+    kappa = log_law_kappa(scene.gas.turbulence) or 0.41
+    fit = fit_log_law(mesh.y_centres, u, crest, LOWER_D * d, UPPER_FRACTION * scene.domain.height_y_m,
+                      DEPTH_D * d, kappa=kappa)
+    return BedWind(fit, crest, reference, (chosen[0][0], chosen[-1][0]), len(chosen), d,
+                   scene.gas.u_star_m_s, scene.gas.turbulence)
+
+
+def _reference_height(scene: Scene, run_dir: Path) -> tuple[float, str]:
+    files = particle_files(run_dir)
+    if not files:
+        return 0.0, "bottom"
+    frame = read_particles(files[-1][1], files[-1][0])
+    frozen = frame.types == FROZEN_TYPE
+    if frozen.any() and (~frozen).sum() <= RESTING_MOBILE_FRACTION * frame.count:
+        top = frame.position_m[frozen, 1] + frame.radius_m[frozen]
+        return float(top.max()), "top of the frozen grains"
+    return measure_bed(scene, frame).surface_height_m, "bed surface of the last snapshot"
+
+
+def _in_diameters(x: float) -> str:
+    return f"{x:.2g} d" if x >= 1 else f"d/{1 / x:.0f}"
