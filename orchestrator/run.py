@@ -28,10 +28,12 @@ def air_and_sand(scene, run_dir: Path) -> dict:
         out.update(salt.as_dict(), saltation_line=salt.line())
     wind = wind_over_bed(scene, run_dir)
     if wind is not None:
-        f = wind.fit
+        d = wind.diameter_m
         out.update(
-            wind_u_star_fit_m_s=f.u_star_m_s, wind_z0_m=f.z0_m, wind_origin_depth_m=f.origin_depth_m,
-            wind_reference=wind.reference, wind_reference_height_m=wind.crest_m, wind_kappa=f.kappa,
+            wind_u_star_fit_m_s=wind.fit.u_star_m_s, wind_z0_m=wind.z0_over_d * d,
+            wind_origin_depth_m=wind.origin_depth_over_d * d,
+            wind_fit="u* = imposed (a resting bed)" if wind.resting else "u*, z0 and origin free",
+            wind_reference=wind.reference, wind_reference_height_m=wind.crest_m, wind_kappa=wind.fit.kappa,
             wind_line=wind.line(),
         )
     return out

@@ -72,7 +72,10 @@ def test_run_refuses_on_preflight_error(tmp_path):
 
 
 def test_deep_bed_under_k_epsilon_is_a_warning_with_its_numbers():
-    seed = [f for f in preflight(scene_from_dict(case_dict("seed-2010"))) if f.code == "deep-bed"]
+    seed_case = case_dict("seed-2010")
+    seed_case["gas"]["turbulence"] = "k-epsilon"  # the paper's model (the case itself uses the mixing length)
+    seed = [f for f in preflight(scene_from_dict(seed_case)) if f.code == "deep-bed"]
+    assert "deep-bed" not in _codes(case_dict("seed-2010"), "warning"), "the mixing length feels the bed"
     assert len(seed) == 1 and seed[0].level == "warning"
     # 11,000 grains of 0.33 mm, 0.15 m wide, dense (slab fraction 0.6): 6.97 mm (the run's bed: 7.05 mm)
     assert "0.00697 m (21 d)" in seed[0].message and "3125 particles here" in seed[0].message
@@ -82,4 +85,6 @@ def test_deep_bed_under_k_epsilon_is_a_warning_with_its_numbers():
     laminar = case_dict("quickstart")
     laminar["gas"]["turbulence"] = "laminar"
     assert "deep-bed" not in _codes(laminar, "warning")
-    assert "deep-bed" in _codes(case_dict("quickstart"), "warning")
+    quick = case_dict("quickstart")
+    quick["gas"]["turbulence"] = "k-epsilon"
+    assert "deep-bed" in _codes(quick, "warning")

@@ -127,7 +127,17 @@ def test_coupled_scene_renders_gas_case_and_no_run_command():
     scene = VARIANTS["coupled"]
     files = render_run_files(scene)
     gas = {k for k in files if k.startswith("gas/")}
-    assert {"gas/system/blockMeshDict", "gas/system/controlDict", "gas/0/U", "gas/0/k", "gas/0/epsilon"} <= gas
+    # the coupled default closure, the mixing length: nu_t only, no k or epsilon to transport
+    assert {"gas/system/blockMeshDict", "gas/system/controlDict", "gas/0/U", "gas/0/nut"} <= gas
+    assert "gas/0/k" not in gas and "gas/0/epsilon" not in gas
+    assert "RASModel        bedMixingLength;" in files["gas/constant/turbulenceProperties"]
+    assert "form            airVelocity;" in files["gas/constant/turbulenceProperties"]
+    for closure, model in (("k-epsilon", "kEpsilon"), ("k-epsilon-two-phase", "twoPhaseKEpsilon")):
+        data = copy.deepcopy(case_dict("quickstart"))
+        data["gas"]["turbulence"] = closure
+        keps = render_run_files(scene_from_dict(data))
+        assert {"gas/0/k", "gas/0/epsilon", "gas/0/nut"} <= set(keps)
+        assert f"RASModel        {model};" in keps["gas/constant/turbulenceProperties"]
     deck = files["in.liggghts"]
     assert not re.search(r"^run\s", deck, re.M)
     assert "fix             drag all property/atom" in deck

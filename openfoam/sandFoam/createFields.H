@@ -39,6 +39,32 @@ volVectorField U
     mesh
 );
 
+// v1912's fixedShearStress sets its value to the cell values when it is read; the written
+// value (from the last step's stress balance) is put back, so that a restart starts from the
+// same boundary gradients as the uninterrupted run (the mixing length's nu_t uses grad U).
+{
+    IFstream fieldFile(U.objectPath());
+    const dictionary fieldDict(fieldFile);
+    const dictionary& bf = fieldDict.subDict("boundaryField");
+    forAll(U.boundaryField(), patchi)
+    {
+        const word& name = mesh.boundary()[patchi].name();
+        if
+        (
+            isA<fixedShearStressFvPatchVectorField>(U.boundaryField()[patchi])
+         && bf.found(name)
+         && bf.subDict(name).found("value")
+        )
+        {
+            const vectorField written
+            (
+                "value", bf.subDict(name), U.boundaryField()[patchi].size()
+            );
+            U.boundaryFieldRef()[patchi] == written;
+        }
+    }
+}
+
 volScalarField alpha
 (
     IOobject
@@ -89,7 +115,9 @@ volVectorField Sdrag
 // transport model see this one.
 #include "createPhi.H"
 
-// Superficial flux (alpha_f U).Sf; the continuity equation holds for it.
+// Superficial flux (alpha_f U).Sf; the continuity equation holds for it. Written with the
+// time directories: recomputed from phi on a restart it would differ by round-off, and a
+// restart would not repeat the uninterrupted run.
 surfaceScalarField alphaPhi
 (
     IOobject
@@ -98,7 +126,7 @@ surfaceScalarField alphaPhi
         runTime.timeName(),
         mesh,
         IOobject::READ_IF_PRESENT,
-        IOobject::NO_WRITE
+        IOobject::AUTO_WRITE
     ),
     fvc::interpolate(alpha)*phi
 );

@@ -40,6 +40,8 @@ Description
 #include "turbulentTransportModel.H"
 #include "pimpleControl.H"
 #include "zeroGradientFvPatchFields.H"
+#include "fixedShearStressFvPatchVectorField.H"
+#include "IFstream.H"
 
 #include "sandExchange.H"
 
@@ -250,7 +252,10 @@ int main(int argc, char *argv[])
     Info<< "\nStarting time loop\n" << endl;
 
     bool stopRequested = false;
-    bool firstCoupledStep = true;
+    // A fresh coupled run has no alpha at its start time: its first record must not count as
+    // a change of alpha from the default 1. A restart reads alpha of the checkpointed step, and
+    // d(alpha)/dt of its first step is then the one the uninterrupted run had.
+    bool firstCoupledStep = !isFile(runTime.timePath()/"alpha");
 
     while (runTime.run())
     {

@@ -60,6 +60,8 @@ def developed_start(scene: Scene, positions_m: np.ndarray, frozen: np.ndarray | 
     gas = scene.gas
     if scene.coupling is None or gas is None or not is_turbulent(gas.turbulence) or gas.u_star_m_s <= 0:
         return None
+    if resolved_initial_state(scene) == "rest":
+        return None
     kappa = log_law_kappa(gas.turbulence)
     u_star = gas.u_star_m_s
     z0 = BAGNOLD_Z0_DIAMETERS * scene.particles.diameter_m
@@ -83,6 +85,16 @@ def developed_start(scene: Scene, positions_m: np.ndarray, frozen: np.ndarray | 
         "closure": gas.turbulence,
     }
     return DevelopedStart(fields, record)
+
+
+def resolved_initial_state(scene: Scene) -> str:
+    """The scene's gas.initial_state, or its closure's default: the log law, but rest for the
+    single-phase k-epsilon (from the log-law start over a resting bed its k diverged within 0.1 s,
+    at both fluid steps tried; from rest it ran stably)."""
+    gas = scene.gas
+    if gas.initial_state is not None:
+        return gas.initial_state
+    return "rest" if gas.turbulence == "k-epsilon" else "log-law"
 
 
 def scene_start(scene: Scene) -> DevelopedStart | None:

@@ -220,6 +220,13 @@ class Gas(_Frozen):
         " damping of k and epsilon and a bed-aware length limiter), 'mixing-length' (length integrated up"
         " each column), 'laminar'; default: 'mixing-length' with [coupling], 'k-epsilon' without",
     )
+    initial_state: Optional[Literal["log-law", "rest"]] = Field(
+        None,
+        description="coupled runs: start the air from the closure's log law over the initial bed (developed),"
+        " or at rest (U = 0: the run then begins with the spin-up of the boundary layer); default: the log law"
+        " for the bed-aware closures, rest for the single-phase k-epsilon (it diverged from the log-law start"
+        " over a resting bed, docs/air-over-a-bed.md)",
+    )
     mixing_length: Literal["air-velocity", "solid-fraction"] = Field(
         "air-velocity",
         description="mixing-length closure only: the length grows with the local air velocity (Duran,"

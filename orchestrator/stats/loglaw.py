@@ -94,3 +94,49 @@ def fit_log_law_many(y_centres: np.ndarray, u_rows: np.ndarray, surface_m: float
     depth = np.where(good, depth, np.nan)
     rms = np.where(good, np.sqrt(best_res / n), np.nan)
     return (u_star, z0, depth, rms), n, y_lo
+
+
+@dataclass(frozen=True)
+class FixedStarFit:
+    """The log law with a known u*: roughness z0 and origin y_0 only."""
+
+    u_star_m_s: float
+    z0_m: float
+    origin_m: float
+    """height of the virtual origin y_0"""
+    rms_m_s: float
+    rows: int
+    kappa: float
+
+    @property
+    def ok(self) -> bool:
+        return bool(np.isfinite(self.z0_m))
+
+
+def fit_log_law_known_u_star(y_centres: np.ndarray, u_rows: np.ndarray, lower_m: float, upper_m: float,
+                             origin_range_m: tuple[float, float], *, u_star: float, kappa: float) -> FixedStarFit:
+    """U = (u*/kappa) ln((y - y_0)/z0) with u* given (over a resting bed: the imposed one, since the
+    steady stress is the top stress at every height above the grains); rows lower < y < upper.
+
+    The two-parameter fit is well posed where the free three-parameter one trades the origin
+    against z0: for each y_0 of the scanned range, ln z0 = mean(ln(y - y_0) - kappa U/u*), and
+    the y_0 with the least squares residual wins.
+    """
+    y = np.asarray(y_centres, dtype=float)
+    u = np.asarray(u_rows, dtype=float)
+    lo_origin, hi_origin = origin_range_m
+    sel = (y > lower_m) & (y < upper_m) & np.isfinite(u)
+    n = int(sel.sum())
+    if n < 3 or not (u_star > 0 and kappa > 0) or hi_origin >= y[sel].min():
+        return FixedStarFit(u_star, float("nan"), float("nan"), float("nan"), n, kappa)
+    ys, r = y[sel], kappa * u[sel] / u_star
+    best = (np.inf, np.nan, np.nan)
+    for y0 in np.linspace(lo_origin, hi_origin, ORIGIN_SCAN):
+        x = np.log(ys - y0) - r
+        lz = x.mean()
+        res = float(np.sum((x - lz) ** 2))
+        if res < best[0]:
+            best = (res, y0, lz)
+    res, y0, lz = best
+    rms = float(np.sqrt(res / n)) * u_star / kappa
+    return FixedStarFit(float(u_star), float(np.exp(lz)), float(y0), rms, n, float(kappa))

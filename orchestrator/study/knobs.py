@@ -18,6 +18,10 @@ applied in ``ORDER``. A sweep point is the reference scene with ONE knob moved
                               with it (same bed depth, same cell width)
     window_s                  statistics window length only: no run, the reference run re-analysed
     drag_law                  coupling.drag_law = value
+    turbulence                gas.turbulence = the closure named ("k-epsilon", "k-epsilon-two-phase",
+                              "mixing-length", "laminar"); "mixing-length/<form>" also sets
+                              gas.mixing_length ("air-velocity" or "solid-fraction"), plain
+                              "mixing-length" keeps the scene's form
     dimension                 "2d", or "3d": a thin periodic slab slab_depth_diameters deep,
                               one gas cell deep, the particle count scaled by depth / d (same bed depth)
 """
@@ -26,12 +30,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, get_args
 
 from ..contact_theory import contact_numbers
 from ..scene import Scene, scene_from_dict
+from ..scene.model import Gas
 
 DRAG_LAWS = ("di-felice", "schiller-naumann", "gidaspow")
+CLOSURES: tuple[str, ...] = get_args(Gas.model_fields["turbulence"].annotation)
+"""The gas closures a scene accepts (gas.turbulence), in the scene model's order."""
+MIXING_LENGTH_FORMS: tuple[str, ...] = get_args(Gas.model_fields["mixing_length"].annotation)
+TURBULENCE_VALUES = CLOSURES + tuple(f"mixing-length/{f}" for f in MIXING_LENGTH_FORMS)
+"""Values of the turbulence knob: a closure, or the mixing length with its form."""
 DIMENSIONS = ("2d", "3d")
 DEFAULT_SLAB_DEPTH_DIAMETERS = 4.0
 
@@ -141,6 +151,20 @@ def _drag_law(scene: Scene, value: str, opts: dict) -> Scene:
     return derive(scene, {"coupling": {"drag_law": value}})
 
 
+def closure_of(scene: Scene) -> str:
+    """The scene's gas closure as a turbulence-knob value ("mixing-length/<form>" with its form)."""
+    if scene.gas is None:
+        return "no gas"
+    t = scene.gas.turbulence
+    return f"{t}/{scene.gas.mixing_length}" if t == "mixing-length" else t
+
+
+def _turbulence(scene: Scene, value: str, opts: dict) -> Scene:
+    _need(scene, "gas", "turbulence")
+    closure, _, form = value.partition("/")
+    return derive(scene, {"gas": {"turbulence": closure, **({"mixing_length": form} if form else {})}})
+
+
 def _dimension(scene: Scene, value: str, opts: dict) -> Scene:
     d = scene.particles.diameter_m
     old_depth = scene.depth_m
@@ -199,6 +223,8 @@ KNOBS: dict[str, Knob] = {k.name: k for k in (
     Knob("width_m", "domain length in x with the particle count scaled (same bed depth)",
          _positive_float(), _width),
     Knob("drag_law", "the drag law", _one_of(DRAG_LAWS), _drag_law),
+    Knob("turbulence", "the gas closure (mixing-length/<form>: with the form of the length)",
+         _one_of(TURBULENCE_VALUES), _turbulence),
     Knob("dimension", "2D, or a thin periodic 3D slab", _one_of(DIMENSIONS), _dimension),
     Knob("window_s", "statistics window length (re-analyses the reference run)", _positive_float(), _window,
          needs_run=False),

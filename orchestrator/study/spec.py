@@ -32,7 +32,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from ..errors import SandstormError, SceneError, StudyError
 from ..scene import Scene, load_scene, resolve_scene_path
-from .knobs import KNOBS, ORDER, KnobError, derive
+from .knobs import KNOBS, ORDER, KnobError, closure_of, derive
 
 Value = Union[bool, int, float, str]
 
@@ -159,6 +159,9 @@ def load_study(path: str | Path) -> Study:
     exact_dt = {"keep": "steps"} if spec.knob("dem_steps_per_fluid_step") is not None else {}
     for k in spec.ordered_knobs():
         reference = apply_knob(reference, k, k.reference, p, exact_dt if k.name == "dt_fraction" else {})
+    tk = spec.knob("turbulence")
+    if tk is not None:
+        _check_distinct_closures(reference, tk, p)
     study = Study(spec, p, base, reference)
     t0, t1 = study.window_s
     duration = reference.time.duration_s
@@ -186,11 +189,28 @@ def apply_knob(scene: Scene, knob: KnobSpec, value: Value, source: Path | str, e
                                   + "; ".join(ln.split(": ", 1)[-1] for ln in lines)]) from None
 
 
+def _check_distinct_closures(reference: Scene, knob: KnobSpec, source: Path) -> None:
+    """Plain "mixing-length" keeps the reference's form: refuse two values that give the same closure."""
+    seen: dict[str, Value] = {}
+    for v in knob.values:
+        closure = closure_of(apply_knob(reference, knob, v, source))
+        if closure in seen:
+            raise StudyError(source, [f"knobs.turbulence values {seen[closure]!r} and {v!r} give the same closure"
+                                      f" {closure!r} (plain 'mixing-length' keeps the reference's form,"
+                                      f" {reference.gas.mixing_length!r}); give one of them"])
+        seen[closure] = v
+
+
 def study_from_dict(data: dict[str, Any], source: str | Path = "<study>") -> StudySpec:
     try:
         return StudySpec.model_validate(data)
     except ValidationError as exc:
-        raise StudyError(source, [_describe(e) for e in exc.errors()]) from None
+        errors = exc.errors()
+        # a bad table in a list also fails the list's minimum length (pydantic counts the valid items):
+        # the table's own line says it all
+        inside = {e["loc"][0] for e in errors if len(e["loc"]) > 1 and isinstance(e["loc"][1], int)}
+        errors = [e for e in errors if not (e["type"] == "too_short" and len(e["loc"]) == 1 and e["loc"][0] in inside)]
+        raise StudyError(source, [_describe(e) for e in errors]) from None
 
 
 def _describe(err: dict[str, Any]) -> str:

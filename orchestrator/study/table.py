@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
 
-from .knobs import contact_time_s
+from .knobs import closure_of, contact_time_s
 from .metrics import QOIS, Estimate, missing
 from .plan import Point
 from .runner import PointRun
@@ -100,6 +100,7 @@ def describe(point: Point) -> dict[str, object]:
                    drag_law=sc.coupling.drag_law)
     if sc.gas is not None:
         out["cells"] = f"{sc.gas.mesh.cells_x}x{sc.gas.mesh.cells_y}"
+        out["turbulence"] = closure_of(sc)
     return out
 
 
@@ -117,13 +118,14 @@ SHORT = {"Q_kg_m_s": "Q", "lambda_m": "lambda", "u_near_bed_m_s": "u_bed", "coll
 
 def table_lines(rows: list[Row]) -> list[str]:
     """The printed table: relative error in % (± combined 1 sigma), wall time and speed-up."""
-    head = f"{'setting':34s} {'status':11s} {'wall s':>8s} {'speed-up':>8s}  " + " ".join(
+    wide = max([34] + [len(r.point.label) for r in rows])
+    head = f"{'setting':{wide}s} {'status':11s} {'wall s':>8s} {'speed-up':>8s}  " + " ".join(
         f"{SHORT[k] + ' %':>13s}" for k in QOIS)
     lines = [head, "-" * len(head)]
     for r in rows:
         wall = f"{r.wall_s:.1f}" + ("*" if r.wall_estimated else "") if math.isfinite(r.wall_s) else "-"
         sp = f"{r.speedup:.2f}" if math.isfinite(r.speedup) else "-"
-        lines.append(f"{r.point.label:34s} {r.status:11s} {wall:>8s} {sp:>8s}  "
+        lines.append(f"{r.point.label:{wide}s} {r.status:11s} {wall:>8s} {sp:>8s}  "
                      + " ".join(f"{_cell(r.error[k]):>13s}" for k in QOIS))
     lines.append("error = (setting - reference) / |reference| in %, ± combined one-sigma uncertainty;"
                  " * = estimated from the reference run (no run of its own)")

@@ -11,10 +11,12 @@ import pytest
 from orchestrator.contact_theory import contact_numbers
 from orchestrator.errors import StudyError
 from orchestrator.scene import load_scene, scene_from_dict
-from orchestrator.study.knobs import KNOBS, contact_time_s, derive
+from orchestrator.study.knobs import KNOBS, TURBULENCE_VALUES, KnobError, closure_of, contact_time_s, derive
+from orchestrator.study.metrics import QOIS, Estimate
 from orchestrator.study.plan import REFERENCE_ID, plan
 from orchestrator.scene.tomlfile import scene_toml
 from orchestrator.study.spec import KnobSpec, apply_knob, load_study
+from orchestrator.study.table import Error, Row, describe, table_lines
 
 ROOT = Path(__file__).resolve().parents[2]
 QUICK = load_scene(ROOT / "cases" / "quickstart")
@@ -127,3 +129,65 @@ reference = 10
     steps = points[4].scene
     assert steps.time.dem_dt_s == ref.time.dem_dt_s and steps.coupling.dem_steps_per_fluid_step == 5
     assert all(math.isclose(x.scene.time.duration_s, 0.3) for x in points)
+
+
+def test_turbulence_sets_the_closure_and_only_the_closure():
+    base = derive(QUICK, {"gas": {"turbulence": "k-epsilon", "mixing_length": "solid-fraction"}})
+    t = KNOBS["turbulence"]
+    for value, closure, form in [("laminar", "laminar", "solid-fraction"),
+                                 ("k-epsilon-two-phase", "k-epsilon-two-phase", "solid-fraction"),
+                                 ("mixing-length", "mixing-length", "solid-fraction"),  # keeps the scene's form
+                                 ("mixing-length/air-velocity", "mixing-length", "air-velocity"),
+                                 ("mixing-length/solid-fraction", "mixing-length", "solid-fraction")]:
+        sc = t.apply(base, t.check(value), {})
+        assert (sc.gas.turbulence, sc.gas.mixing_length) == (closure, form), value
+        assert closure_of(sc) == (f"mixing-length/{form}" if closure == "mixing-length" else closure)
+        # nothing else moves
+        assert sc.model_copy(update={"gas": base.gas}) == base
+        assert sc.gas.model_copy(update={"turbulence": "k-epsilon", "mixing_length": "solid-fraction"}) == base.gas
+    assert t.apply(derive(base, {"gas": {"turbulence": "laminar"}}), "k-epsilon", {}).gas.turbulence == "k-epsilon"
+
+
+def test_turbulence_values_are_the_scene_closures_and_bad_ones_name_them():
+    assert set(TURBULENCE_VALUES) == {"k-epsilon", "k-epsilon-two-phase", "mixing-length", "laminar",
+                                      "mixing-length/air-velocity", "mixing-length/solid-fraction"}
+    for v in TURBULENCE_VALUES:  # every value is a valid scene
+        KNOBS["turbulence"].apply(QUICK, v, {})
+    for bad in ("k-omega", "mixing-length/von-karman", "K-Epsilon", 1, True):
+        with pytest.raises(KnobError, match="allowed: 'k-epsilon', 'k-epsilon-two-phase', 'mixing-length',"
+                                            " 'laminar', 'mixing-length/air-velocity', 'mixing-length/solid-fraction'"):
+            KNOBS["turbulence"].check(bad)
+
+
+def test_turbulence_refuses_a_dry_scene():
+    dry = load_scene(ROOT / "cases" / "settling")
+    k = KnobSpec(name="turbulence", values=("laminar",), reference="laminar")
+    with pytest.raises(StudyError, match=r"knobs.turbulence = 'laminar': knob turbulence needs a \[gas\] section"):
+        apply_knob(dry, k, "laminar", "s.toml")
+
+
+def test_turbulence_points_have_safe_ids_and_the_table_names_the_closure(tmp_path):
+    p = tmp_path / "study.toml"
+    p.write_text(f"""
+base = "{ROOT / 'cases' / 'quickstart'}"
+[overrides.gas]
+turbulence = "mixing-length"
+mixing_length = "air-velocity"
+[[knobs]]
+name = "turbulence"
+values = ["k-epsilon", "mixing-length/solid-fraction", "laminar"]
+reference = "k-epsilon"
+""")
+    st = load_study(p)
+    assert st.reference.gas.turbulence == "k-epsilon"
+    points = plan(st)
+    assert [x.id for x in points] == [REFERENCE_ID, "turbulence-mixing-length_solid-fraction", "turbulence-laminar"]
+    assert [x.label for x in points][1] == "turbulence=mixing-length/solid-fraction"
+    assert [closure_of(x.scene) for x in points] == ["k-epsilon", "mixing-length/solid-fraction", "laminar"]
+    assert [describe(x)["turbulence"] for x in points] == ["k-epsilon", "mixing-length/solid-fraction", "laminar"]
+    nan = Estimate(math.nan, math.nan, "not run")
+    rows = [Row(x, "ok", 1.0, 1.0, False, {k: nan for k in QOIS}, {k: Error(*[math.nan] * 4) for k in QOIS})
+            for x in points]
+    head, rule, ref_line, long_line = table_lines(rows)[:4]
+    assert long_line.startswith("turbulence=mixing-length/solid-fraction ok")  # the column fits the label
+    assert head.index("status") == long_line.index(" ok") + 1

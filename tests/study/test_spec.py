@@ -97,3 +97,56 @@ def test_the_cli_prints_one_line_and_exits_2(tmp_path):
     assert "Traceback" not in proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and "reference = 30" in lines[0]
+
+
+TURB = """
+base = "{base}"
+[overrides.gas]
+turbulence = "k-epsilon"
+mixing_length = "air-velocity"
+[[knobs]]
+name = "turbulence"
+values = ["k-epsilon", "k-epsilon-two-phase", "mixing-length/solid-fraction", "laminar"]
+reference = "k-epsilon"
+"""
+
+
+def test_a_turbulence_study_loads(tmp_path):
+    st = load_study(write(tmp_path, TURB.replace('reference = "k-epsilon"', 'reference = "laminar"')))
+    assert st.base.gas.turbulence == "k-epsilon" and st.reference.gas.turbulence == "laminar"
+    assert st.spec.knob("turbulence").values[2] == "mixing-length/solid-fraction"
+
+
+ALLOWED = ("allowed: 'k-epsilon', 'k-epsilon-two-phase', 'mixing-length', 'laminar', 'mixing-length/air-velocity',"
+           " 'mixing-length/solid-fraction'")
+
+
+@pytest.mark.parametrize("edit, expected", [
+    (('"laminar"]', '"k-omega"]'), f"knobs[0]: values[3] = 'k-omega' for knob turbulence: {ALLOWED}"),
+    (('"mixing-length/solid-fraction"', '"mixing-length/li-sawamoto"'),
+     f"knobs[0]: values[2] = 'mixing-length/li-sawamoto' for knob turbulence: {ALLOWED}"),
+    (('"laminar"]', '2]'), f"knobs[0]: values[3] = 2 for knob turbulence: {ALLOWED}"),
+    (('reference = "k-epsilon"', 'reference = "mixing-length"'),
+     "knobs[0]: reference = 'mixing-length' of knob turbulence is not one of its values"),
+    # plain "mixing-length" keeps the reference's form: the same closure as an explicit value
+    (('"laminar"]', '"mixing-length/air-velocity", "mixing-length"]'),
+     "knobs.turbulence values 'mixing-length/air-velocity' and 'mixing-length' give the same closure"
+     " 'mixing-length/air-velocity'"),
+    (('reference = "k-epsilon"', 'reference = "mixing-length/solid-fraction"'), None),
+])
+def test_bad_turbulence_values_are_one_line(tmp_path, edit, expected):
+    text = TURB.replace(*edit)
+    if expected is None:  # the reference's own form, reached through plain "mixing-length"
+        text = text.replace('"laminar"]', '"mixing-length"]')
+        expected = ("knobs.turbulence values 'mixing-length/solid-fraction' and 'mixing-length' give the same"
+                    " closure 'mixing-length/solid-fraction' (plain 'mixing-length' keeps the reference's form,"
+                    " 'solid-fraction'); give one of them")
+    msg = problem(tmp_path, text)
+    assert expected in msg, msg
+    assert msg.startswith(str(tmp_path / "study.toml"))
+
+
+def test_turbulence_needs_gas(tmp_path):
+    dry = TURB.replace('"{base}"', f'"{ROOT / "cases" / "settling"}"').replace(
+        '[overrides.gas]\nturbulence = "k-epsilon"\nmixing_length = "air-velocity"\n', "")
+    assert "knobs.turbulence = 'k-epsilon': knob turbulence needs a [gas] section" in problem(tmp_path, dry)
