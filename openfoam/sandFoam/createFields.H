@@ -42,6 +42,9 @@ volVectorField U
 // v1912's fixedShearStress sets its value to the cell values when it is read; the written
 // value (from the last step's stress balance) is put back, so that a restart starts from the
 // same boundary gradients as the uninterrupted run (the mixing length's nu_t uses grad U).
+// Only for a time the solver wrote itself (t > 0): the value of a case's initial field is a
+// placeholder.
+if (runTime.value() > 0)
 {
     IFstream fieldFile(U.objectPath());
     const dictionary fieldDict(fieldFile);
