@@ -8,7 +8,10 @@ From the particle snapshots of the later half of the run (the first half is the 
 - the flux profile q(h) = sum m u_x / (snapshots L_x depth dh) in FIT_BINS bins of height h
   above each snapshot's surface, and its exponential fit q0 exp(-h/lambda) over the
   bins wholly above the surface with at least MIN_SAMPLES samples (stats.transport's weighted
-  fit), with its R^2 (of ln q, weighted) and the number of bins.
+  fit), with its R^2 (of ln q, weighted) and the number of bins;
+- the mean speed of the lowest mobile grains (centre within 1.5 d of the floor: the top of the
+  frozen grains or the bottom wall) against that of the grains within one diameter of the
+  surface: over a rough fixed bed the bottom of the mobile bed should be nearly at rest.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ import numpy as np
 
 from .bed import measure_bed
 from .output.particles import particle_files, read_particles
+from .placement import FROZEN_TYPE
 from .scene import Scene
 from .stats.transport import fit_exponential
 
@@ -46,6 +50,11 @@ class Saltation:
     decay_length_m: float
     decay_r2: float
     decay_bins: int
+    surface_speed_m_s: float
+    """mean speed of the mobile grains within one diameter of the surface"""
+    bottom_speed_m_s: float
+    """mean speed of the lowest mobile grains (centre within one diameter of the floor: the top of
+    the frozen grains, or the bottom wall)"""
 
     def as_dict(self) -> dict:
         return {f"saltation_{k}": v for k, v in asdict(self).items()}
@@ -61,7 +70,8 @@ class Saltation:
             f"saltation ({self.window_s[0]:.3g}-{self.window_s[1]:.3g} s, {self.snapshots} snapshots):"
             f" {100 * self.airborne_fraction:.1f} % of the grains more than {AIRBORNE_DIAMETERS:g} d above the bed"
             f" surface ({self.surface_m * 1e3:.2f} mm), the highest {self.highest_above_surface_m * 1e3:.1f} mm"
-            f" above it, the fastest at {self.max_speed_m_s:.3g} m/s; {fit}"
+            f" above it, the fastest at {self.max_speed_m_s:.3g} m/s; {fit}; the lowest grains move at"
+            f" {self.bottom_speed_m_s:.2g} m/s, those at the surface at {self.surface_speed_m_s:.2g} m/s"
         )
 
 
@@ -76,10 +86,22 @@ def measure_saltation(scene: Scene, run_dir: Path, *, from_fraction: float = 0.5
     d = scene.particles.diameter_m
     area = scene.domain.length_x_m * scene.depth_m
     airborne, highest, fastest, surfaces, samples = [], 0.0, 0.0, [], []
+    surface_speed, bottom_speed = [], []
     for step, path in chosen:
         frame = read_particles(path, step)
         y_s = measure_bed(scene, frame).surface_height_m
-        h = frame.position_m[:, 1] - y_s
+        y = frame.position_m[:, 1]
+        h = y - y_s
+        speed = np.linalg.norm(frame.velocity_m_s, axis=1)
+        frozen = frame.types == FROZEN_TYPE
+        floor = float((y[frozen] + frame.radius_m[frozen]).max()) if frozen.any() else 0.0
+        mobile = ~frozen
+        near_surface = mobile & (np.abs(h) < d)
+        lowest = mobile & (y - floor < 1.5 * d)
+        if near_surface.any():
+            surface_speed.append(float(speed[near_surface].mean()))
+        if lowest.any():
+            bottom_speed.append(float(speed[lowest].mean()))
         surfaces.append(y_s)
         airborne.append(float(np.mean(h > AIRBORNE_DIAMETERS * d)))
         highest = max(highest, float(h.max()))
@@ -109,6 +131,8 @@ def measure_saltation(scene: Scene, run_dir: Path, *, from_fraction: float = 0.5
         decay_length_m=fit.lam_m,
         decay_r2=r2,
         decay_bins=fit.bins_used,
+        surface_speed_m_s=float(np.mean(surface_speed)) if surface_speed else float("nan"),
+        bottom_speed_m_s=float(np.mean(bottom_speed)) if bottom_speed else float("nan"),
     )
 
 

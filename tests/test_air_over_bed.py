@@ -8,15 +8,19 @@
 - the quickstart (u* = 3.5 m/s, 0.2 s of it here, from the closure's developed log-law
   start): grains saltate with each bed-aware closure, at least 2 % of them more than 10 d
   above the surface on average over the second half, and q(h) fits an exponential over at
-  least 5 bins.
+  least 5 bins; the rough fixed bed's grains never move and the lowest mobile grains over it
+  move at less than 1 % of the speed of the surface grains.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from orchestrator.output.particles import particle_files, read_particles
+from orchestrator.placement import FROZEN_TYPE
 from orchestrator.run import run_scene
 from orchestrator.scene import load_scene
 from orchestrator.scene.tomlfile import scene_toml
@@ -57,3 +61,13 @@ def test_quickstart_saltates(tmp_path, closure):
     assert s["saltation_airborne_fraction"] >= 0.02
     assert s["saltation_decay_bins"] >= 5
     assert s["saltation_decay_length_m"] > 0 and s["saltation_decay_r2"] > 0
+    # the rough fixed bed: its grains never move, and the lowest mobile grains over it stay put
+    files = particle_files(tmp_path / "run")
+    first, last = read_particles(files[0][1]), read_particles(files[-1][1])
+    frozen = first.types == FROZEN_TYPE
+    assert frozen.sum() > 100 and (last.types == FROZEN_TYPE).sum() == frozen.sum()
+    assert np.array_equal(first.position_m[frozen], last.position_m[frozen])
+    assert np.all(last.velocity_m_s[frozen] == 0.0)
+    bottom, surface = s["saltation_bottom_speed_m_s"], s["saltation_surface_speed_m_s"]
+    print(f"MEASURED quickstart 0.2 s, {closure}: lowest mobile grains {bottom:.3g} m/s, surface grains {surface:.3g} m/s")
+    assert bottom < 0.01 * surface, f"the bottom of the mobile bed slides at {bottom:.3g} m/s"
