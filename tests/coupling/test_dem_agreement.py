@@ -27,7 +27,7 @@ def _scene():
     data = copy.deepcopy(case_dict("quickstart"))
     data["name"] = "mini-saltation"
     data["domain"].update(length_x_m=0.01, height_y_m=0.04)
-    data["particles"].update(count=300, fill_y_max_m=0.004)
+    data["particles"].update(count=300, fill_y_max_m=0.0055)
     data["gas"]["mesh"].update(cells_x=2, cells_y=16, grading_y=4.0)
     data["time"]["duration_s"] = 0.08
     data["output"].update(particles_interval_s=0.004, thermo_interval_s=0.0005, contacts=False)

@@ -30,6 +30,7 @@ from orchestrator.coupling import checkpoint
 from orchestrator.coupling.coupler import run_coupled
 from orchestrator.errors import RestartError
 from orchestrator.output.particles import iter_particles
+from orchestrator.placement import particle_total
 from orchestrator.scene import scene_from_dict
 from orchestrator.scene.tomlfile import to_toml
 
@@ -44,7 +45,7 @@ def scene_data(duration_s: float = END_S) -> dict:
     data = copy.deepcopy(case_dict("quickstart"))
     data["name"] = "mini-restart"
     data["domain"].update(length_x_m=0.01, height_y_m=0.04)
-    data["particles"].update(count=300, fill_y_max_m=0.004)
+    data["particles"].update(count=300, fill_y_max_m=0.0055)
     data["gas"]["mesh"].update(cells_x=2, cells_y=16, grading_y=4.0)
     data["time"]["duration_s"] = duration_s
     data["output"].update(particles_interval_s=0.002, thermo_interval_s=0.0005, contacts=True,
@@ -141,9 +142,12 @@ def resting_start(duration_s: float):
     test. LIGGGHTS continues a restart to round-off only (atom order, neighbour lists), and in a
     moving bed collisions amplify round-off to a sizeable fraction of a diameter within a few
     thousand steps (measured 6.8e-6 m, 2 % of d, 1000 steps after the break, under the developed
-    wind), which no tolerance on the trajectory can tell from a wrong continuation."""
+    wind; 4.1e-6 m as the lattice settles onto the rough bed), which no tolerance on the
+    trajectory can tell from a wrong continuation. So: air at rest, lattice on the flat wall."""
     data = scene_data(duration_s)
     data["gas"]["initial_state"] = "rest"
+    del data["bed"]  # on the flat wall the lattice stays put; on the rough bed it settles, and moves
+    data["particles"]["fill_y_min_m"] = 0.5 * data["particles"]["diameter_m"]
     return scene_from_dict(data)
 
 
@@ -204,7 +208,7 @@ def test_killed_run_restarts_from_its_last_checkpoint(tmp_path, reference_runs):
         assert np.array_equal(a[step].position_m, b[step].position_m), step
         assert np.array_equal(a[step].velocity_m_s, b[step].velocity_m_s), step
     summary = json.loads((run_dir / "summary.json").read_text())
-    assert summary["particles_end"] == 300 and summary["particles_lost"] == 0
+    assert summary["particles_end"] == particle_total(scene()) > 300 and summary["particles_lost"] == 0
 
 
 def _state(pid: int) -> str:
