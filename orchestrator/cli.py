@@ -77,7 +77,8 @@ def run(
         raise typer.Exit(130)
     for line in summary_lines(summary):
         typer.echo(line)
-    typer.echo(f"run directory: {summary['run_dir']} (open particles.pvd in ParaView)")
+    opens = "gas/gas.foam" if summary.get("gas_only") else "particles.pvd"
+    typer.echo(f"run directory: {summary['run_dir']} (open {opens} in ParaView)")
 
 
 @app.command()

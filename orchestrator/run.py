@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 import sys
 from pathlib import Path
@@ -11,7 +12,8 @@ from .dem.registry import make_solver
 from .errors import PreflightError, SandstormError
 from .preflight import preflight
 from .progress import RunProgress
-from .rundir import prepare_run_dir, render_run_files, write_files
+from .gas.clear_air import run_clear_air
+from .rundir import RUN_JSON, prepare_run_dir, render_run_files, run_record, write_files
 from .saltation import measure_saltation
 from .scene import load_scene, resolve_scene_path
 from .stats.bedwind import wind_over_bed
@@ -39,6 +41,17 @@ def air_and_sand(scene, run_dir: Path) -> dict:
     return out
 
 
+def _run_gas_only(scene, path: Path, out_dir: Optional[Path]) -> dict:
+    """A scene with [gas] and no [coupling]: sandFoam alone (orchestrator.gas.clear_air)."""
+    run_dir = prepare_run_dir(Path(out_dir or default_run_dir(scene.name)))
+    write_files({RUN_JSON: json.dumps(run_record(scene, str(path), "none (gas only)"), indent=2) + "\n"}, run_dir)
+    summary = run_clear_air(scene, run_dir)
+    (run_dir / "gas" / "gas.foam").touch()
+    summary["run_dir"] = str(run_dir)
+    write_summary(run_dir, summary)
+    return summary
+
+
 def default_run_dir(scene_name: str) -> Path:
     return Path("runs") / scene_name
 
@@ -55,10 +68,13 @@ def run_scene(
     path = resolve_scene_path(scene_path)
     scene = load_scene(path)
     if scene.gas is not None and scene.coupling is None:
-        raise SandstormError(
-            f"{path}: scene has [gas] but no [coupling]: add [coupling] (fluid_dt_s, drag_law ...)"
-            " to run particles in the gas, or remove [gas] for a dry DEM run"
-        )
+        if scene.gas.time_step_s is None:
+            raise SandstormError(
+                f"{path}: scene has [gas] but no [coupling]: add [coupling] (fluid_dt_s, drag_law ...)"
+                " to run particles in the gas, give gas.time_step_s for the gas alone, or remove [gas]"
+                " for a dry DEM run"
+            )
+        return _run_gas_only(scene, path, out_dir)
     findings = preflight(scene)
     errors = [f for f in findings if f.level == "error"]
     if errors:

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .bed import measure_bed
+from .gas.clear_air import clear_air_lines
 from .dem.base import DemResult
 from .output.contacts import read_contacts
 from .output.particles import read_particles
@@ -53,6 +54,8 @@ def write_summary(run_dir: Path, summary: dict) -> None:
 
 
 def summary_lines(summary: dict) -> list[str]:
+    if summary.get("gas_only"):
+        return clear_air_lines(summary)
     lines = [
         f"scene {summary['scene']} with {summary['solver']}: {summary['steps']} steps,"
         f" {summary['simulated_time_s']:.4g} s simulated in {summary['wall_time_s']:.1f} s wall time",

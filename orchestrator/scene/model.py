@@ -234,6 +234,9 @@ class Gas(_Frozen):
     )
     top_shear_stress_pa: Optional[NonNegative] = Field(None, description="0 for still air")
     friction_velocity_m_s: Optional[Positive] = None
+    time_step_s: Optional[Positive] = Field(
+        None, description="gas-only scenes (no [coupling]): the gas's time step; coupled scenes use coupling.fluid_dt_s"
+    )
     mesh: GasMesh
 
     @model_validator(mode="after")
