@@ -15,7 +15,7 @@ from typing import Mapping
 
 from . import __version__
 from .contact_theory import contact_numbers
-from .dem.liggghts.deck import liggghts_density, steps_every
+from .dem.liggghts.deck import liggghts_density
 from .bed_layer import scene_layer
 from .effects import resolve_effects
 from .errors import SandstormError
@@ -32,8 +32,8 @@ def derived_numbers(scene: Scene) -> dict:
     out = dict(contact_numbers(scene))
     out.update(
         steps=t.steps,
-        particle_output_every_steps=steps_every(scene.output.particles_interval_s, t.dem_dt_s),
-        particle_outputs=t.steps // steps_every(scene.output.particles_interval_s, t.dem_dt_s) + 1,
+        particle_output_every_steps=scene.dem_steps_per_output,
+        particle_outputs=scene.particle_outputs,
         liggghts_density=liggghts_density(scene),
         slab_depth_m=scene.depth_m,
         solid_volume_fraction_of_box=scene.particles.count
@@ -48,7 +48,7 @@ def derived_numbers(scene: Scene) -> dict:
     if scene.gas is not None:
         out.update(top_shear_stress_pa=scene.gas.shear_stress_pa, friction_velocity_m_s=scene.gas.u_star_m_s)
     if scene.coupling is not None:
-        out.update(fluid_steps=int(round(t.duration_s / scene.coupling.fluid_dt_s)))
+        out.update(fluid_steps=scene.fluid_steps)
         start = scene_start(scene)
         out.update(gas_initial_state=start.record if start is not None else "at rest (U = 0)")
     return out

@@ -56,14 +56,6 @@ class CheckpointInfo:
     scene: dict
 
 
-def checkpoint_steps(scene: Scene) -> int:
-    """Fluid steps between checkpoints (0: only at the end of the run)."""
-    ck = scene.output.checkpoint_interval_s
-    if ck is None:
-        return 0
-    return max(1, int(round(ck / scene.coupling.fluid_dt_s)))
-
-
 def comparable(scene: Scene) -> dict:
     """The scene as JSON without the fields a restart may change."""
     d = scene.model_dump(mode="json")
@@ -156,7 +148,7 @@ def for_restart(run_dir: Path, scene: Scene, dem: str) -> tuple[Path, Checkpoint
         shown = "; ".join(changed[:4]) + ("; ..." if len(changed) > 4 else "")
         raise RestartError(f"{directory}: the scene differs from the checkpointed run ({shown}); only"
                            " time.duration_s and output.checkpoint_interval_s may change on a restart")
-    end = int(round(scene.time.duration_s / scene.coupling.fluid_dt_s))
+    end = scene.fluid_steps
     if end <= info.step:
         raise RestartError(f"{directory}: the checkpoint is at t = {info.time_s:g} s (fluid step {info.step});"
                            f" time.duration_s = {scene.time.duration_s} ends no later: raise it to continue")

@@ -105,16 +105,15 @@ def run_coupled(
     gas_cfg = scene.gas
     mesh = block_mesh(scene)
     volumes = mesh.volumes()
-    n_fluid = int(round(scene.time.duration_s / c.fluid_dt_s))
+    n_fluid = scene.fluid_steps
     if max_fluid_steps is not None:
         n_fluid = min(n_fluid, max_fluid_steps)
     k = c.dem_steps_per_fluid_step
-    thermo_s = scene.output.thermo_interval_s or scene.output.particles_interval_s / 10.0
-    q_every = max(1, int(round(thermo_s / c.fluid_dt_s)))
+    q_every = scene.fluid_steps_per_thermo
     # transport.csv is rewritten at every particle output: a long run's Q(t) can be watched
-    csv_every = max(1, int(round(scene.output.particles_interval_s / c.fluid_dt_s)))
+    csv_every = scene.fluid_steps_per_output
     # a run cut short by max_fluid_steps (benchmarks) writes no checkpoints
-    ck_every = checkpoint.checkpoint_steps(scene) if max_fluid_steps is None else -1
+    ck_every = scene.fluid_steps_per_checkpoint if max_fluid_steps is None else -1
     timing = CouplingTiming()
     t_start = time.perf_counter()
     resumed = None

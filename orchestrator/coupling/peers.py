@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..dem.liggghts.deck import render_deck, steps_every
+from ..dem.liggghts.deck import render_deck
 from ..errors import SolverFailed, last_lines
 from ..output.contacts import write_contacts
 from ..output.particles import POST_DIR, write_particles
@@ -54,8 +54,7 @@ class LiggghtsPeer:
               restore: Path | None = None):
         self.exchange.prepare()
         c = self.scene.coupling
-        fluid_steps = last_step if last_step is not None else int(round(self.scene.time.duration_s / c.fluid_dt_s))
-        thermo_s = self.scene.output.thermo_interval_s or self.scene.output.particles_interval_s / 10.0
+        fluid_steps = last_step if last_step is not None else self.scene.fluid_steps
         argv = [
             sys.executable, "-m", "orchestrator.coupling.liggghts_worker", str(self.run_dir.resolve()),
             "--exchange", str(self.exchange.dir.resolve()),
@@ -63,7 +62,7 @@ class LiggghtsPeer:
             "--exchanges", str(fluid_steps),
             "--coupler-pid", str(os.getpid()),
             "--timeout", f"{self.timeout_s:g}",
-            "--thermo-every", str(steps_every(thermo_s, self.scene.time.dem_dt_s)),
+            "--thermo-every", str(self.scene.dem_steps_per_thermo),
             "--first-exchange", str(first_step),
             "--checkpoint-every", str(checkpoint_every),
         ]
@@ -163,10 +162,8 @@ class ReferencePeer:
         self.run_dir = Path(run_dir)
         self.solver = ReferenceDem(scene)
         self.engine = None
-        dt = scene.time.dem_dt_s
-        self.dump_every = steps_every(scene.output.particles_interval_s, dt)
-        thermo_s = scene.output.thermo_interval_s or scene.output.particles_interval_s / 10.0
-        self.thermo_every = steps_every(thermo_s, dt)
+        self.dump_every = scene.dem_steps_per_output
+        self.thermo_every = scene.dem_steps_per_thermo
         self.k = scene.coupling.dem_steps_per_fluid_step
         self.timing = {"write_s": 0.0, "wait_s": 0.0, "read_s": 0.0}
 

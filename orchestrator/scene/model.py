@@ -18,6 +18,13 @@ Vector3 = tuple[float, float, float]
 
 DEFAULT_COUPLED_CLOSURE = "mixing-length"
 """The gas closure of a coupled scene that names none (docs/air-over-a-bed.md gives the numbers)."""
+THERMO_PER_OUTPUT = 10
+"""Log lines per particle output when ``output.thermo_interval_s`` is not given."""
+
+
+def steps_every(interval_s: float, dt_s: float) -> int:
+    """Whole steps of ``dt_s`` in ``interval_s`` (at least one)."""
+    return max(1, int(round(interval_s / dt_s)))
 
 
 class _Frozen(BaseModel):
@@ -412,3 +419,51 @@ class Scene(_Frozen):
     def depth_m(self) -> float:
         """Slab depth: the particle diameter in 2D, depth_z_m in 3D."""
         return self.domain.depth_z_m if self.domain.depth_z_m is not None else self.particles.diameter_m
+
+    # Derived numbers: each is defined here once and read by the decks, the DEMs and the coupler.
+
+    @property
+    def thermo_interval_s(self) -> float:
+        """Time between log lines: ``output.thermo_interval_s``, else a tenth of the particle interval."""
+        return self.output.thermo_interval_s or self.output.particles_interval_s / THERMO_PER_OUTPUT
+
+    @property
+    def dem_steps_per_output(self) -> int:
+        """DEM steps between particle snapshots."""
+        return steps_every(self.output.particles_interval_s, self.time.dem_dt_s)
+
+    @property
+    def dem_steps_per_thermo(self) -> int:
+        """DEM steps between log lines."""
+        return steps_every(self.thermo_interval_s, self.time.dem_dt_s)
+
+    @property
+    def particle_outputs(self) -> int:
+        """Particle snapshots of a whole run, step 0 included."""
+        return self.time.steps // self.dem_steps_per_output + 1
+
+    @property
+    def fluid_steps(self) -> int:
+        """Fluid steps of a whole coupled run."""
+        return int(round(self.time.duration_s / self._coupling().fluid_dt_s))
+
+    @property
+    def fluid_steps_per_thermo(self) -> int:
+        """Fluid steps between samples of the transport rate Q(t)."""
+        return steps_every(self.thermo_interval_s, self._coupling().fluid_dt_s)
+
+    @property
+    def fluid_steps_per_output(self) -> int:
+        """Fluid steps between particle outputs (when ``transport.csv`` is rewritten)."""
+        return steps_every(self.output.particles_interval_s, self._coupling().fluid_dt_s)
+
+    @property
+    def fluid_steps_per_checkpoint(self) -> int:
+        """Fluid steps between checkpoints (0: only at the end of the run)."""
+        ck = self.output.checkpoint_interval_s
+        return 0 if ck is None else steps_every(ck, self._coupling().fluid_dt_s)
+
+    def _coupling(self) -> "Coupling":
+        if self.coupling is None:
+            raise ValueError(f"scene {self.name!r} has no [coupling]: it has no fluid steps")
+        return self.coupling

@@ -52,16 +52,10 @@ def atom_types(scene: Scene) -> int:
     return FROZEN_TYPE if scene.bed is not None else 1
 
 
-def steps_every(interval_s: float, dt_s: float) -> int:
-    return max(1, int(round(interval_s / dt_s)))
-
-
 def deck_context(scene: Scene, restart_file: str | None = None) -> dict:
     dom = scene.domain
     p = scene.particles
     dt = scene.time.dem_dt_s
-    dump_every = steps_every(scene.output.particles_interval_s, dt)
-    thermo_s = scene.output.thermo_interval_s or scene.output.particles_interval_s / 10.0
     if dom.dimension == "2d":
         zb = "p"
     else:
@@ -85,8 +79,8 @@ def deck_context(scene: Scene, restart_file: str | None = None) -> dict:
         "mobile_group": "mobile" if scene.bed else "all",
         "rotation": p.rotation,
         "two_d": dom.dimension == "2d",
-        "dump_every": dump_every,
-        "thermo_every": steps_every(thermo_s, dt),
+        "dump_every": scene.dem_steps_per_output,
+        "thermo_every": scene.dem_steps_per_thermo,
         "steps": scene.time.steps,
         "duration_s": scene.time.duration_s,
         "dem_steps_per_fluid_step": scene.coupling.dem_steps_per_fluid_step if scene.coupling else 0,

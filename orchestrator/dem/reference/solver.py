@@ -23,7 +23,6 @@ from ...output.particles import POST_DIR, write_particles
 from ...placement import InitialState, initial_state, particle_total
 from ...scene import Scene
 from ..base import DemResult, DemSolver, ProgressCallback
-from ..liggghts.deck import steps_every
 from ..results import collect_results
 from .engine import SOLVER_LABEL, SPHERE_INERTIA_FACTOR, ReferenceEngine
 
@@ -51,7 +50,6 @@ class ReferenceDem(DemSolver):
         s = self.scene
         p = s.particles
         dt = s.time.dem_dt_s
-        thermo_s = s.output.thermo_interval_s or s.output.particles_interval_s / 10.0
         return {
             "solver": self.name,
             "scene": s.name,
@@ -60,8 +58,8 @@ class ReferenceDem(DemSolver):
             "dimension": s.domain.dimension,
             "dt_s": dt,
             "steps": s.time.steps,
-            "particle_output_every_steps": steps_every(s.output.particles_interval_s, dt),
-            "thermo_every_steps": steps_every(thermo_s, dt),
+            "particle_output_every_steps": s.dem_steps_per_output,
+            "thermo_every_steps": s.dem_steps_per_thermo,
             "mass_kg": p.mass_kg,
             "inertia_kg_m2": self.inertia_factor * p.mass_kg * p.radius_m**2,
             "contact_law": s.contact.law,
@@ -77,9 +75,8 @@ class ReferenceDem(DemSolver):
         s = self.scene
         dt = s.time.dem_dt_s
         total = s.time.steps
-        dump_every = steps_every(s.output.particles_interval_s, dt)
-        thermo_s = s.output.thermo_interval_s or s.output.particles_interval_s / 10.0
-        thermo_every = steps_every(thermo_s, dt)
+        dump_every = s.dem_steps_per_output
+        thermo_every = s.dem_steps_per_thermo
         log_path = run_dir / self.log_name
         box = self._box()
         t0 = time.perf_counter()
