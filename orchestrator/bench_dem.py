@@ -35,6 +35,7 @@ import numpy as np
 
 from .dem.liggghts.deck import DATA_FILE, DECK_FILE, render_data_file, render_deck
 from .placement import InitialState
+from .rundir import RunDir
 from .scene.model import Scene
 
 ROWS = 20
@@ -97,12 +98,12 @@ def time_liggghts(scene: Scene, state: InitialState, steps: int, work: Path) -> 
         rd = work / f"liggghts-{scene.particles.count}-{k}"
         if rd.exists():
             shutil.rmtree(rd)
-        (rd / "post").mkdir(parents=True)
+        RunDir(rd).post.mkdir(parents=True)
         (rd / DECK_FILE).write_text(render_deck(sc))
         (rd / DATA_FILE).write_text(render_data_file(sc, state))
         solver = LiggghtsSolver(sc)
         walls.append(solver.execute(rd))
-        m = re.search(r"Loop time of ([0-9.eE+-]+) on \d+ procs for (\d+) steps", (rd / "log.liggghts").read_text())
+        m = re.search(r"Loop time of ([0-9.eE+-]+) on \d+ procs for (\d+) steps", RunDir(rd).log("liggghts").read_text())
         loops.append(float(m.group(1)) if m else float("nan"))
     n = scene.particles.count
     return {

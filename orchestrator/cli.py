@@ -40,14 +40,15 @@ def render(
     dem: str = typer.Option("liggghts", help="DEM solver: liggghts or reference"),
 ) -> None:
     """Write the run directory (decks, OpenFOAM case, run.json) without running."""
-    from .rundir import prepare_run_dir, render_run_files, write_files
+    from .inputs import render_run_files
+    from .rundir import RunDir, prepare_run_dir
     from .scene import load_scene, resolve_scene_path
 
     try:
         path = resolve_scene_path(scene)
         sc = load_scene(path)
         files = render_run_files(sc, str(path), dem)
-        write_files(files, prepare_run_dir(outdir))
+        RunDir(prepare_run_dir(outdir)).write(files)
     except SandstormError as exc:
         _fail(exc)
     for rel in sorted(files):

@@ -13,13 +13,14 @@ from .errors import PreflightError, SandstormError
 from .preflight import preflight
 from .progress import RunProgress
 from .gas.clear_air import run_clear_air
-from .rundir import RUN_JSON, prepare_run_dir, render_run_files, run_record, write_files
+from .inputs import render_run_files, run_record
+from .rundir import RunDir, prepare_run_dir
 from .saltation import measure_saltation
 from .scene import load_scene, resolve_scene_path
 from .stats.bedwind import wind_over_bed
 from .summary import summarise, write_summary
 
-STALE_OUTPUTS = ("post", "particles.pvd", "summary.json")
+STALE_OUTPUTS = (RunDir.POST, RunDir.PARTICLES_PVD, RunDir.SUMMARY_JSON)
 
 
 def air_and_sand(scene, run_dir: Path) -> dict:
@@ -44,9 +45,10 @@ def air_and_sand(scene, run_dir: Path) -> dict:
 def _run_gas_only(scene, path: Path, out_dir: Optional[Path]) -> dict:
     """A scene with [gas] and no [coupling]: sandFoam alone (orchestrator.gas.clear_air)."""
     run_dir = prepare_run_dir(Path(out_dir or default_run_dir(scene.name)))
-    write_files({RUN_JSON: json.dumps(run_record(scene, str(path), "none (gas only)"), indent=2) + "\n"}, run_dir)
+    rd = RunDir(run_dir)
+    rd.write({RunDir.RUN_JSON: json.dumps(run_record(scene, str(path), "none (gas only)"), indent=2) + "\n"})
     summary = run_clear_air(scene, run_dir)
-    (run_dir / "gas" / "gas.foam").touch()
+    (rd.gas / "gas.foam").touch()
     summary["run_dir"] = str(run_dir)
     write_summary(run_dir, summary)
     return summary
@@ -88,7 +90,7 @@ def run_scene(
         raise SandstormError(f"--restart: run directory {target_dir} does not exist")
     run_dir = prepare_run_dir(target_dir)
     for name in STALE_OUTPUTS:
-        if restart and name == "post":
+        if restart and name == RunDir.POST:
             continue  # the snapshots up to the checkpoint are part of the continued run
         target = run_dir / name
         if target.is_dir():
@@ -96,8 +98,9 @@ def run_scene(
         elif target.exists():
             target.unlink()
     solver = make_solver(dem, scene)
-    write_files(render_run_files(scene, str(path), dem), run_dir)
-    (run_dir / "post").mkdir(exist_ok=True)
+    rd = RunDir(run_dir)
+    rd.write(render_run_files(scene, str(path), dem))
+    rd.post.mkdir(exist_ok=True)
     coupled = None
     if scene.coupling is not None:
         from .coupling.coupler import q_label, run_coupled
@@ -109,7 +112,7 @@ def run_scene(
         wall = coupled.wall_time_s
         from .gas.solver import GasSolver
 
-        (run_dir / "gas" / "gas.foam").touch()  # ParaView's handle on the OpenFOAM case
+        (rd.gas / "gas.foam").touch()  # ParaView's handle on the OpenFOAM case
         GasSolver(scene).export_vtk(run_dir)
     else:
         with RunProgress(f"{scene.name} ({dem})", scene.time.dem_dt_s, enabled=show_progress) as progress:

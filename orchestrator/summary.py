@@ -12,10 +12,8 @@ from .gas.clear_air import clear_air_lines
 from .dem.base import DemResult
 from .output.contacts import read_contacts
 from .output.particles import read_particles
-from .rundir import write_atomic
+from .rundir import RunDir, write_atomic
 from .scene import Scene
-
-SUMMARY_FILE = "summary.json"
 
 
 def summarise(scene: Scene, result: DemResult, wall_time_s: float) -> dict:
@@ -50,7 +48,7 @@ def summarise(scene: Scene, result: DemResult, wall_time_s: float) -> dict:
 
 
 def write_summary(run_dir: Path, summary: dict) -> None:
-    write_atomic(Path(run_dir) / SUMMARY_FILE, json.dumps(summary, indent=2) + "\n")
+    write_atomic(RunDir(run_dir).summary_json, json.dumps(summary, indent=2) + "\n")
 
 
 def summary_lines(summary: dict) -> list[str]:

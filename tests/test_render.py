@@ -12,7 +12,7 @@ import pytest
 from orchestrator.dem.liggghts.deck import liggghts_density, render_data_file, render_deck
 from orchestrator.effects import EFFECTS, effect_names
 from orchestrator.placement import initial_state
-from orchestrator.rundir import render_run_files
+from orchestrator.inputs import render_run_files
 from orchestrator.scene import scene_from_dict
 
 from .conftest import case_dict

@@ -23,7 +23,7 @@ from orchestrator.dem.liggghts.deck import render_data_file, render_deck
 from orchestrator.dem.reference import ReferenceDem
 from orchestrator.output.particles import iter_particles
 from orchestrator.placement import FROZEN_TYPE, MOBILE_TYPE, initial_state, particle_total
-from orchestrator.rundir import render_run_files
+from orchestrator.inputs import render_run_files
 from orchestrator.run import run_scene
 from orchestrator.scene import scene_from_dict
 from orchestrator.summary import summarise

@@ -31,11 +31,9 @@ from typing import Optional
 import numpy as np
 
 from ..errors import RestartError
-from ..rundir import write_atomic
+from ..rundir import RunDir, write_atomic
 from ..scene import Scene
 
-CHECKPOINT_DIR = "checkpoint"
-STAGING_DIR = "checkpoint.tmp"
 PREVIOUS_DIR = "checkpoint.old"
 INFO_FILE = "checkpoint.json"
 COUPLER_FILE = "coupler.npz"
@@ -66,7 +64,7 @@ def comparable(scene: Scene) -> dict:
 
 def begin(run_dir: Path) -> Path:
     """A fresh, empty staging directory for the next checkpoint."""
-    staging = Path(run_dir) / STAGING_DIR
+    staging = RunDir(run_dir).checkpoint_staging
     if staging.exists():
         shutil.rmtree(staging)
     staging.mkdir()
@@ -87,10 +85,10 @@ def load_coupler_state(directory: Path) -> dict:
 def commit(run_dir: Path, info: CheckpointInfo) -> Path:
     """Make the staged checkpoint the current one (two renames; the old one is removed last)."""
     run_dir = Path(run_dir)
-    staging = run_dir / STAGING_DIR
+    staging = RunDir(run_dir).checkpoint_staging
     write_atomic(staging / INFO_FILE, json.dumps(asdict(info), indent=1) + "\n")
     _sync_dir(staging)
-    current = run_dir / CHECKPOINT_DIR
+    current = RunDir(run_dir).checkpoint
     previous = run_dir / PREVIOUS_DIR
     if previous.exists():
         shutil.rmtree(previous)
@@ -125,7 +123,7 @@ def read_info(directory: Path) -> Optional[CheckpointInfo]:
 
 def latest(run_dir: Path) -> Optional[tuple[Path, CheckpointInfo]]:
     """The last complete checkpoint: checkpoint/, else checkpoint.old/ (a commit cut short)."""
-    for name in (CHECKPOINT_DIR, PREVIOUS_DIR):
+    for name in (RunDir.CHECKPOINT, PREVIOUS_DIR):
         d = Path(run_dir) / name
         info = read_info(d)
         if info is not None:
@@ -138,7 +136,7 @@ def for_restart(run_dir: Path, scene: Scene, dem: str) -> tuple[Path, Checkpoint
     found = latest(run_dir)
     if found is None:
         raise RestartError(f"{run_dir}: no complete checkpoint to restart from (coupled runs write"
-                           f" {CHECKPOINT_DIR}/ at output.checkpoint_interval_s and at their end)")
+                           f" {RunDir.CHECKPOINT}/ at output.checkpoint_interval_s and at their end)")
     directory, info = found
     if info.dem != dem:
         raise RestartError(f"{directory}: the checkpoint is of --dem {info.dem}; restart with --dem {info.dem}")
@@ -166,7 +164,7 @@ def _differences(old, new, prefix: str = ""):
 def prune_after(run_dir: Path, info: CheckpointInfo, gas_case: Optional[Path]) -> list[Path]:
     """Remove outputs written after the checkpoint (a restart writes them again). Returns them."""
     removed: list[Path] = []
-    post = Path(run_dir) / "post"
+    post = RunDir(run_dir).post
     if post.is_dir():
         for f in post.iterdir():
             m = SNAPSHOT.match(f.name)
@@ -199,8 +197,8 @@ def gas_time_name(gas_case: Path, time_s: float) -> str:
 
 def set_aside_logs(run_dir: Path, step: int) -> None:
     """Keep the logs of the run so far as log.<tool>.to-step-<step>; the restart writes new ones."""
-    run_dir = Path(run_dir)
-    for folder in (run_dir, run_dir / "gas"):
+    rd = RunDir(run_dir)
+    for folder in (rd.path, rd.gas):
         if not folder.is_dir():
             continue
         for f in folder.glob("log.*"):

@@ -41,19 +41,13 @@ import numpy as np
 
 from ..errors import SandstormError, SolverFailed
 from ..output.incomplete import aside_note, set_aside_incomplete
-from ..rundir import write_atomic
+from ..rundir import RunDir, write_atomic
 from ..scene import Scene
 from ..watchdog import Watchdog, WatchdogReport
 from . import checkpoint
 from .exchange_step import lag_carry, momentum_imbalance, particle_force, prepare_exchange
 from .peers import make_peer
 
-TRANSPORT_FILE = "transport.csv"
-PIDS_FILE = "pids.json"
-"""While a coupled run is live: {"coupler": pid, "sandFoam": pid, "dem": pid or null, "dem_solver": name};
-removed when the run ends. Lets a user (or a test) find and signal each solver process."""
-FAILURE_FILE = "failure.txt"
-"""Written when a coupled run stops early: the fluid step, the time and the error message."""
 STOP_GRACE_S = 5.0
 MOMENTUM_TOLERANCE = 1e-9
 """Largest allowed |sum F_p + gas momentum gain| / sum |F_p| in a step (round-off is ~1e-15)."""
@@ -273,7 +267,7 @@ def _gas_timing(gas) -> dict:
 def _write_transport(run_dir: Path, rows: np.ndarray) -> None:
     lines = ["time_s,transport_rate_kg_m_s"]
     lines += [f"{t:.9g},{q:.9g}" for t, q in rows]
-    write_atomic(Path(run_dir) / TRANSPORT_FILE, "\n".join(lines) + "\n")
+    write_atomic(RunDir(run_dir).transport_csv, "\n".join(lines) + "\n")
 
 
 def _dem_label(peer) -> str:
@@ -293,12 +287,12 @@ def _write_pids(run_dir: Path, gas, peer) -> None:
         "dem": proc.pid if proc is not None else None,
         "dem_solver": peer.name,
     }
-    write_atomic(Path(run_dir) / PIDS_FILE, json.dumps(rec) + "\n")
+    write_atomic(RunDir(run_dir).pids_json, json.dumps(rec) + "\n")
 
 
 def _remove_pids(run_dir: Path) -> None:
     try:
-        (Path(run_dir) / PIDS_FILE).unlink()
+        RunDir(run_dir).pids_json.unlink()
     except OSError:
         pass
 
@@ -307,7 +301,7 @@ def _write_failure(run_dir: Path, exc: BaseException, step: int, t: float, note:
     what = "interrupted (Ctrl-C)" if isinstance(exc, KeyboardInterrupt) else f"{type(exc).__name__}: {exc}"
     extra = f"{note}\n" if note else ""
     try:
-        write_atomic(Path(run_dir) / FAILURE_FILE, f"stopped at fluid step {step} (t = {t:.6g} s)\n{what}\n{extra}")
+        write_atomic(RunDir(run_dir).failure_txt, f"stopped at fluid step {step} (t = {t:.6g} s)\n{what}\n{extra}")
     except OSError:
         pass
 

@@ -20,13 +20,13 @@ import numpy as np
 from ..dem.liggghts.deck import render_deck
 from ..errors import SolverFailed, last_lines
 from ..output.contacts import write_contacts
-from ..output.particles import POST_DIR, write_particles
+from ..output.particles import write_particles
 from ..placement import particle_total
 from ..process import ManagedProcess, exit_text
+from ..rundir import RunDir
 from ..scene import Scene
 from .dem_exchange import DemExchange, restart_file_name
 
-DEM_EXCHANGE_DIR = "exchange-dem"
 WORKER_LOG = "log.liggghts-worker"
 RESTART_DECK = "in.liggghts-restart"
 LIGGGHTS_CHECKPOINT = "dem.restart"
@@ -40,7 +40,7 @@ class LiggghtsPeer:
         self.scene = scene
         self.run_dir = Path(run_dir)
         self.timeout_s = timeout_s
-        self.exchange = DemExchange(self.run_dir / DEM_EXCHANGE_DIR)
+        self.exchange = DemExchange(RunDir(self.run_dir).dem_exchange)
         self.proc: ManagedProcess | None = None
         self.n = particle_total(scene)
         self.timing = {"write_s": 0.0, "wait_s": 0.0, "read_s": 0.0}
@@ -199,7 +199,7 @@ class ReferencePeer:
             self._log.write(f"{step} {e.n} {ke:.8e} {rke:.8e}\n")
             self._log.flush()
         if step % self.dump_every == 0:
-            post = self.run_dir / POST_DIR
+            post = RunDir(self.run_dir).post
             write_particles(post / f"particles_{step}.vtp", e.particle_frame())
             if self.scene.output.contacts:
                 write_contacts(post / f"contacts_{step}.txt", e.contact_frame(), self.solver._box())

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..rundir import RunDir
 from ..scene import Scene
 from .coupler import CoupledResult
 
@@ -26,7 +27,7 @@ def coupled_summary(scene: Scene, r: CoupledResult) -> dict:
         "coupler_fraction_of_loop": tm.prepare_s / loop if loop else float("nan"),
         "exchange_timing": tm.extra,
         "top_shear_stress_pa": scene.gas.shear_stress_pa,
-        "transport_file": "transport.csv",
+        "transport_file": RunDir.TRANSPORT_CSV,
         "q_samples": int(len(q)),
         "q_std_second_half_kg_m_s": float(np.std(q[late])),
         "watchdog": r.watchdog.as_dict() if getattr(r, "watchdog", None) is not None else None,

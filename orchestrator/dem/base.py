@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional
 
+from ..rundir import RunDir
 from ..scene import Scene
 
 ProgressCallback = Callable[[int, int], None]
@@ -55,10 +56,9 @@ class DemSolver(ABC):
 
     def write_input(self, run_dir: Path) -> None:
         """Write every input file the solver needs into ``run_dir``."""
-        from ..rundir import write_files
-
-        write_files(self.input_files(), Path(run_dir))
-        (Path(run_dir) / "post").mkdir(parents=True, exist_ok=True)
+        rd = RunDir(run_dir)
+        rd.write(self.input_files())
+        rd.post.mkdir(parents=True, exist_ok=True)
 
     @abstractmethod
     def execute(self, run_dir: Path, progress: Optional[ProgressCallback] = None) -> float:

@@ -10,10 +10,9 @@ from ..errors import ResultReadError
 from ..output.contacts import contact_files
 from ..output.particles import particle_files, read_particles
 from ..output.pvd import write_pvd
+from ..rundir import RunDir
 from ..scene import Scene
 from .base import DemResult
-
-PVD_FILE = "particles.pvd"
 
 
 def collect_results(scene: Scene, run_dir: Path, solver: str, extra: dict | None = None) -> DemResult:
@@ -22,7 +21,8 @@ def collect_results(scene: Scene, run_dir: Path, solver: str, extra: dict | None
     if not snaps:
         raise ResultReadError(f"{run_dir}: the {solver} run wrote no particle snapshots in post/")
     dt = scene.time.dem_dt_s
-    write_pvd(run_dir / PVD_FILE, [(step * dt, f"post/{path.name}") for step, path in snaps])
+    rd = RunDir(run_dir)
+    write_pvd(rd.particles_pvd, [(step * dt, path.relative_to(rd.path).as_posix()) for step, path in snaps])
     first = read_particles(snaps[0][1], snaps[0][0])
     last = read_particles(snaps[-1][1], snaps[-1][0])
     for frame in (first, last):

@@ -25,6 +25,7 @@ from typing import Mapping, Optional, Sequence
 import numpy as np
 
 from ..errors import ResultReadError, SetupError, SolverFailed
+from ..rundir import RunDir
 from ..scene import Scene
 from .case import CaseOptions, FieldValue, case_options, render_case, write_case
 from .exchange import FLAG_TURBULENT, Exchange, Record, wait_for_file
@@ -32,7 +33,6 @@ from .foamio import read_internal_field, time_dirs
 from .mesh import BlockMesh, block_mesh
 from .profile import OpenFOAMProfile
 
-CASE_DIR = "gas"
 CONTROL_DICT = "system/controlDict"
 EXCHANGE_DIR = "exchange"
 START_TIMEOUT_S = 120.0
@@ -162,7 +162,7 @@ class GasSolver:
     @staticmethod
     def case_dir(run_dir: Path) -> Path:
         """Absolute: OpenFOAM tools run with the case as working directory and as -case."""
-        return Path(run_dir).resolve() / CASE_DIR
+        return RunDir(Path(run_dir).resolve()).gas
 
     @property
     def log_file(self) -> Path:

@@ -14,10 +14,9 @@ import re
 from pathlib import Path
 
 from ..errors import ResultReadError
+from ..rundir import RunDir
 from .contacts import contact_files, read_contacts
-from .particles import POST_DIR
 
-INCOMPLETE_DIR = "incomplete"
 _VTK_XML = re.compile(r"^(particles|particles_boundingBox)_\d+\.(vtp|vtr)$")
 _VTK_END = b"</VTKFile>"
 
@@ -49,7 +48,8 @@ def set_aside_incomplete(run_dir: Path) -> list[str]:
     Only the newest contact dump is checked line by line: the solver writes them in step
     order, so an earlier one was closed before the next began.
     """
-    post = Path(run_dir) / POST_DIR
+    rd = RunDir(run_dir)
+    post, aside = rd.post, rd.incomplete
     if not post.is_dir():
         return []
     bad = [name for name in sorted(os.listdir(post)) if _VTK_XML.match(name) and not vtk_xml_complete(post / name)]
@@ -57,10 +57,10 @@ def set_aside_incomplete(run_dir: Path) -> list[str]:
     if contacts and not contact_dump_complete(contacts[-1][1]):
         bad.append(contacts[-1][1].name)
     if bad:
-        (post / INCOMPLETE_DIR).mkdir(exist_ok=True)
+        aside.mkdir(exist_ok=True)
     for name in bad:
-        os.replace(post / name, post / INCOMPLETE_DIR / name)
-    return [f"{POST_DIR}/{INCOMPLETE_DIR}/{name}" for name in bad]
+        os.replace(post / name, aside / name)
+    return [(aside / name).relative_to(rd.path).as_posix() for name in bad]
 
 
 def aside_note(moved: list[str]) -> str:

@@ -18,8 +18,8 @@ from typing import Iterator, Optional
 import numpy as np
 
 from ..errors import ResultReadError
+from ..rundir import RunDir
 
-POST_DIR = "post"
 PARTICLE_PREFIX = "particles_"
 _STEP_RE = re.compile(r"^particles_(\d+)\.vtp$")
 FIELDS = ("id", "type", "v", "f", "omega", "radius", "mass")
@@ -52,7 +52,7 @@ class ParticleFrame:
 
 def step_files(run_dir: Path, pattern: re.Pattern) -> list[tuple[int, Path]]:
     """(step, path) of the files in post/ whose name matches ``pattern`` (step as group 1), by step."""
-    post = Path(run_dir) / POST_DIR
+    post = RunDir(run_dir).post
     if not post.is_dir():
         return []
     found = []

@@ -27,13 +27,13 @@ from .. import __version__
 from ..errors import ResultReadError, SandstormError
 from ..stats import Options, analyse, load_run, sample_run
 from ..stats.pipeline import grid_for
-from ..stats.store import STORE_FILE, flatten, write_results
+from ..rundir import RunDir
+from ..stats.store import flatten, write_results
 from . import findings as fnd
 from .figures import make_figures, placeholder
 from .html import write_page
 from .tables import write_tables
 
-REPORT_DIR = "report"
 SHORT_FRACTION = 0.6  # the paper's (6.58 - 3) / (8.98 - 3)
 
 DEFINITIONS = (
@@ -102,10 +102,10 @@ def build_report(run_dir: Path, window: Optional[Sequence[float]] = None, bins: 
                  out: Optional[Path] = None, replicates: int = 1000) -> dict:
     run_dir = Path(run_dir)
     run = load_run(run_dir)
-    out = Path(out) if out is not None else run_dir / REPORT_DIR
+    out = Path(out) if out is not None else RunDir(run_dir).report
     out.mkdir(parents=True, exist_ok=True)
     opts = Options(bins=int(bins), replicates=int(replicates))
-    store = out / STORE_FILE
+    store = out / RunDir.STATS_H5
     sample_run(run, store, grid_for(run, opts))
     res = analyse(store, run, window, opts)
     res["main_binning"] = f"bins{opts.bins}"
@@ -118,7 +118,7 @@ def build_report(run_dir: Path, window: Optional[Sequence[float]] = None, bins: 
         write_results(h5, "results/main", res)
         if res_short is not None:
             write_results(h5, "results/short", res_short)
-    files = [STORE_FILE] + write_tables(res, out)
+    files = [RunDir.STATS_H5] + write_tables(res, out)
     if res_short is not None:
         files += write_tables(res_short, out, tag="_short")
     figs = make_figures(res, res_short if res_short is not None else res, out)
@@ -181,7 +181,7 @@ def main(run_dir, window=None, bins: int = 100, out=None, findings_only: bool = 
     """Entry point for ``sandstorm report``; returns the exit code."""
     try:
         if findings_only:
-            rdir = Path(out) if out is not None else Path(run_dir) / REPORT_DIR
+            rdir = Path(out) if out is not None else RunDir(run_dir).report
             found, res, name = fnd.from_store(rdir)
             fnd.write_findings(found, res, rdir, name)
             print(f"findings: {rdir / 'findings.md'} (report.html not re-rendered)")

@@ -29,7 +29,8 @@ from scipy.stats import spearmanr
 
 from ..errors import ResultReadError
 from ..stats.pipeline import Options
-from ..stats.store import STORE_FILE, read_results
+from ..rundir import RunDir
+from ..stats.store import read_results
 from ..stats.transport import fit_mask
 
 YES, NO, UNSURE = "yes", "no", "cannot tell"
@@ -533,7 +534,7 @@ def as_rows(findings: list[Finding]) -> list[dict]:
 
 def from_store(report_dir: Path) -> tuple[list[Finding], dict, str]:
     """(findings, main result, scene name) from an existing ``stats.h5``, without re-reading the run."""
-    path = Path(report_dir) / STORE_FILE
+    path = Path(report_dir) / RunDir.STATS_H5
     if not path.is_file():
         raise ResultReadError(f"{path}: no statistics store; run `sandstorm report` without --findings-only first")
     with h5py.File(path, "r") as h5:

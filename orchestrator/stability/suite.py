@@ -129,11 +129,13 @@ def _judge(scene: Scene, m: dict) -> list[str]:
 # ------------------------------------------------------------------ running
 def _run(scene: Scene, run_dir: Path, dem: str) -> dict:
     from ..dem.registry import make_solver
-    from ..rundir import render_run_files, write_files
+    from ..inputs import render_run_files
+    from ..rundir import RunDir
 
     watch = Watchdog(scene, run_dir)
-    write_files(render_run_files(scene, str(run_dir / "scene.toml"), dem), run_dir)
-    (run_dir / "post").mkdir(exist_ok=True)
+    rd = RunDir(run_dir)
+    rd.write(render_run_files(scene, str(run_dir / "scene.toml"), dem))
+    rd.post.mkdir(exist_ok=True)
     solver = make_solver(dem, scene)
     extra: dict = {}
     if scene.coupling is not None:

@@ -23,6 +23,7 @@ from ..gas.foamio import read_internal_field, time_dirs
 from ..gas.mesh import block_mesh
 from ..output.particles import particle_files, read_particles
 from ..placement import FROZEN_TYPE
+from ..rundir import RunDir
 from ..scene import Scene
 from .loglaw import FixedStarFit, LogLawFit, fit_log_law, fit_log_law_known_u_star
 
@@ -92,7 +93,7 @@ def wind_over_bed(scene: Scene, run_dir: Path, *, from_fraction: float = 0.5) ->
     """The log-law fit of the late gas fields of a coupled run (None without gas fields)."""
     if scene.gas is None:
         return None
-    case = Path(run_dir) / "gas"
+    case = RunDir(run_dir).gas
     dirs = [(t, p) for t, p in time_dirs(case) if t > 0]
     if not dirs:
         return None

@@ -14,7 +14,7 @@ from typing import Optional
 from ..errors import ResultReadError
 from ..output.contacts import contact_files
 from ..output.particles import particle_files
-from ..rundir import GAS_CASE_DIR, RUN_JSON
+from ..rundir import RunDir
 from ..scene import Scene, scene_from_dict
 from ..gas.foamio import time_dirs
 
@@ -51,7 +51,7 @@ class RunData:
 
 def load_run(run_dir: Path) -> RunData:
     run_dir = Path(run_dir)
-    rj = run_dir / RUN_JSON
+    rj = RunDir(run_dir).run_json
     try:
         record = json.loads(rj.read_text())
     except (OSError, ValueError) as exc:
@@ -70,8 +70,9 @@ def load_run(run_dir: Path) -> RunData:
     if scene.gas is None:
         reason = "no gas in this run (the scene has no [gas] section: a dry DEM run)"
     else:
-        gas_times = tuple(gas_time_dirs(run_dir / GAS_CASE_DIR))
-        reason = "" if gas_times else f"no gas fields: {run_dir / GAS_CASE_DIR} has no time directory with U"
+        case = RunDir(run_dir).gas
+        gas_times = tuple(gas_time_dirs(case))
+        reason = "" if gas_times else f"no gas fields: {case} has no time directory with U"
     return RunData(run_dir, record, scene, snaps, gas_times, reason)
 
 

@@ -31,7 +31,6 @@ import numpy as np
 from .grid import BaseGrid
 from .sampling import MOMENTS, SnapshotSums
 
-STORE_FILE = "stats.h5"
 _SCALARS = ("time_s", "step", "outside", "flux_total", "y_mean", "kinetic_energy", "has_contacts", "contacts")
 
 

@@ -28,13 +28,12 @@ from typing import Optional
 
 import numpy as np
 
+from ..rundir import RunDir
 from ..stats import Options, analyse, load_run, sample_run
 from ..stats.pipeline import grid_for
 from ..stats.steady import integrated_correlation_time
 
 NEAR_BED_DIAMETERS = 2.0
-STORE_FILE = "stats.h5"
-TRANSPORT_FILE = "transport.csv"
 
 QOIS = {
     "Q_kg_m_s": "total transport rate Q",
@@ -79,7 +78,7 @@ def series_mean(t: np.ndarray, x: np.ndarray, t0: float, t1: float) -> Estimate:
 
 
 def read_transport(run_dir: Path) -> Optional[tuple[np.ndarray, np.ndarray]]:
-    path = Path(run_dir) / TRANSPORT_FILE
+    path = RunDir(run_dir).transport_csv
     if not path.is_file():
         return None
     with open(path, newline="") as fh:
@@ -169,7 +168,7 @@ class RunMetrics:
         self.run = load_run(Path(run_dir))
         self.opts = Options(bins=bins, replicates=replicates)
         store_dir.mkdir(parents=True, exist_ok=True)
-        self.store = sample_run(self.run, store_dir / STORE_FILE, grid_for(self.run, self.opts))
+        self.store = sample_run(self.run, store_dir / RunDir.STATS_H5, grid_for(self.run, self.opts))
         self.transport = read_transport(run_dir)
 
     def at(self, window: tuple[float, float]) -> tuple[dict[str, Estimate], dict]:

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Callable, Optional, Sequence
 
 from ..errors import last_lines
+from ..rundir import RunDir
 from .plan import Point
 from ..scene.tomlfile import scene_toml
 
@@ -69,7 +70,7 @@ def reusable(point_dir: Path, scene_text: str) -> Optional[PointRun]:
         same = (point_dir / SCENE_FILE).read_text() == scene_text
     except (OSError, ValueError):
         return None
-    if not same or old.get("status") not in ("ok", "reused") or not (point_dir / RUN_DIR / "summary.json").is_file():
+    if not same or old.get("status") not in ("ok", "reused") or not RunDir(point_dir / RUN_DIR).summary_json.is_file():
         return None
     return PointRun(old["id"], "reused", old["wall_s"], old["cpu_s"], old.get("exit_code"), [])
 
@@ -174,7 +175,7 @@ def _stop_all(live: dict[int, _Live], study_dir: Path, results: dict[str, PointR
 
 def _listed_solvers(run_dir: Path) -> list[int]:
     try:
-        rec = json.loads((run_dir / "pids.json").read_text())
+        rec = json.loads(RunDir(run_dir).pids_json.read_text())
     except (OSError, ValueError):
         return []
     return [int(rec[k]) for k in ("sandFoam", "dem") if isinstance(rec.get(k), int)]

@@ -31,6 +31,7 @@ from orchestrator.coupling.coupler import run_coupled
 from orchestrator.errors import RestartError
 from orchestrator.output.particles import iter_particles
 from orchestrator.placement import particle_total
+from orchestrator.rundir import RunDir
 from orchestrator.scene import scene_from_dict
 from orchestrator.scene.tomlfile import to_toml
 
@@ -95,10 +96,10 @@ def test_reference_restart_repeats_the_uninterrupted_run(reference_runs):
 def test_checkpoint_layout_and_logs(reference_runs):
     _, broken, _, _, _ = reference_runs
     ck, info = checkpoint.latest(broken)
-    assert ck == broken / checkpoint.CHECKPOINT_DIR and info.step == round(END_S / 2e-5)
+    assert ck == RunDir(broken).checkpoint and info.step == round(END_S / 2e-5)
     assert info.gas_time == "0.012" and (broken / "gas" / "0.012" / "U").is_file()
     assert {p.name for p in ck.iterdir()} == {"checkpoint.json", "coupler.npz", "dem.pkl"}
-    assert not (broken / checkpoint.STAGING_DIR).exists() and not (broken / checkpoint.PREVIOUS_DIR).exists()
+    assert not RunDir(broken).checkpoint_staging.exists() and not (broken / checkpoint.PREVIOUS_DIR).exists()
     # one log per tool per run segment: the first segment's logs are kept aside
     assert (broken / "log.reference").is_file() and (broken / "log.reference.to-step-300").is_file()
     assert (broken / "gas" / "log.sandFoam.to-step-300").is_file()

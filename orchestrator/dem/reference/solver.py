@@ -19,8 +19,9 @@ from typing import Optional
 
 from ...errors import SolverFailed
 from ...output.contacts import write_contacts
-from ...output.particles import POST_DIR, write_particles
+from ...output.particles import write_particles
 from ...placement import InitialState, initial_state, particle_total
+from ...rundir import RunDir
 from ...scene import Scene
 from ..base import DemResult, DemSolver, ProgressCallback
 from ..results import collect_results
@@ -71,13 +72,14 @@ class ReferenceDem(DemSolver):
 
     def execute(self, run_dir: Path, progress: Optional[ProgressCallback] = None) -> float:
         run_dir = Path(run_dir)
-        (run_dir / POST_DIR).mkdir(parents=True, exist_ok=True)
+        post = RunDir(run_dir).post
+        post.mkdir(parents=True, exist_ok=True)
         s = self.scene
         dt = s.time.dem_dt_s
         total = s.time.steps
         dump_every = s.dem_steps_per_output
         thermo_every = s.dem_steps_per_thermo
-        log_path = run_dir / self.log_name
+        log_path = RunDir(run_dir).log(self.name)
         box = self._box()
         t0 = time.perf_counter()
         with open(log_path, "w", buffering=1) as log:
@@ -97,9 +99,9 @@ class ReferenceDem(DemSolver):
                 log.write(f"{eng.step_count} {eng.n} {ke:.8g} {rke:.8g} {time.perf_counter() - t0:.6g}\n")
 
             def dump():
-                write_particles(run_dir / POST_DIR / f"particles_{eng.step_count}.vtp", eng.particle_frame())
+                write_particles(post / f"particles_{eng.step_count}.vtp", eng.particle_frame())
                 if s.output.contacts:
-                    write_contacts(run_dir / POST_DIR / f"contacts_{eng.step_count}.txt", eng.contact_frame(), box)
+                    write_contacts(post / f"contacts_{eng.step_count}.txt", eng.contact_frame(), box)
 
             thermo()
             dump()
