@@ -7,43 +7,28 @@ and a suggested value. ``sandstorm check`` prints them; ``sandstorm run`` refuse
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 
 from .contact_theory import characteristic_impact_speed_m_s, contact_numbers
+from .limits import (
+    CFL_ERROR,
+    CFL_WARN,
+    DEEP_BED_DIAMETERS,
+    DENSE_SLAB_FRACTION,
+    DT_ERROR_FRACTION,
+    DT_WARN_FRACTION,
+    LOG_LAW_SPEED_FACTOR,
+    OVERLAP_ERROR,
+    OVERLAP_WARN,
+    RAYLEIGH_ERROR_FRACTION,
+    RAYLEIGH_WARN_FRACTION,
+    Finding,
+)
 from .placement import initial_state
 from .scene import Scene
 from .scene.model import HertzContact, HookeStiffnessContact
-
-DT_ERROR_FRACTION = 1.0 / 4.0
-"""dt above t_c/4: a contact spans fewer than 4 steps and energy is not conserved."""
-DT_WARN_FRACTION = 1.0 / 10.0
-RAYLEIGH_ERROR_FRACTION = 1.0
-RAYLEIGH_WARN_FRACTION = 0.3
-OVERLAP_ERROR = 0.5
-"""Peak overlap at the characteristic impact speed, in diameters: particles pass through."""
-OVERLAP_WARN = 0.1
-CFL_ERROR = 1.0
-CFL_WARN = 0.5
-DEEP_BED_DIAMETERS = 6.0
-"""A mobile bed deeper than this (in diameters) under k-epsilon air gets a warning: the model's
-wind origin sinks below the bed surface (measured in docs/seed-2010: z0 grows with the depth)."""
-DENSE_SLAB_FRACTION = 0.6
-"""Solid fraction of a dense bed in the slab (2D: area fraction 0.9 of spheres, times 2/3)."""
-LOG_LAW_SPEED_FACTOR = 30.0
-"""U_max ~ 30 u*: a generous bound of the log-law speed at the domain top."""
-
-
-@dataclass(frozen=True)
-class Finding:
-    level: Literal["error", "warning"]
-    code: str
-    message: str
-
-    def line(self) -> str:
-        return f"{self.level}: [{self.code}] {self.message}"
+from .watchdog import initial_overlap_findings
 
 
 def _grade(code: str, value: float, warn: float, error: float, message: str) -> list[Finding]:
@@ -56,8 +41,6 @@ def _grade(code: str, value: float, warn: float, error: float, message: str) -> 
 
 
 def preflight(scene: Scene) -> list[Finding]:
-    from .watchdog import initial_overlap_findings
-
     out: list[Finding] = []
     out += _time_step(scene)
     out += _overlap(scene)

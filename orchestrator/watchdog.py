@@ -40,6 +40,7 @@ from typing import Optional
 import numpy as np
 
 from .errors import SolverFailed
+from .limits import DT_ERROR_FRACTION, LOG_LAW_SPEED_FACTOR, Finding
 from .scene import Scene
 from .scene.model import HertzContact
 
@@ -141,11 +142,10 @@ def initial_overlap_m(scene: Scene) -> float:
     return max_overlap_fraction(scene, pos) * scene.particles.diameter_m
 
 
-def initial_overlap_findings(scene: Scene) -> list:
+def initial_overlap_findings(scene: Scene) -> list[Finding]:
     """Pre-flight findings for overlapping initial positions (a warning, or an error above
     ``INITIAL_OVERLAP_ERROR`` d, or when the release speed makes the time step too long)."""
     from .contact_theory import hertz_contact_time_s, hertz_effective_modulus
-    from .preflight import DT_ERROR_FRACTION, Finding
 
     d = scene.particles.diameter_m
     ov = initial_overlap_m(scene)
@@ -186,7 +186,6 @@ def gas_speed_bound_m_s(scene: Scene) -> float:
     """Gas faster than this has diverged: GAS_SPEED_FACTOR x the larger of the pre-flight's
     log-law speed bound (30 u*) and the largest speed the grains can reach."""
     from .contact_theory import characteristic_impact_speed_m_s
-    from .preflight import LOG_LAW_SPEED_FACTOR
 
     u_log = LOG_LAW_SPEED_FACTOR * scene.gas.u_star_m_s if scene.gas is not None else 0.0
     v = max(characteristic_impact_speed_m_s(scene), release_speed_m_s(scene, initial_overlap_m(scene)))

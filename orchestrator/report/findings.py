@@ -88,7 +88,9 @@ CLAIMS = {
 
 
 @dataclass(frozen=True)
-class Finding:
+class SeedFinding:
+    """One of the seed paper's findings, as checked against a run."""
+
     figure: str
     finding: str
     quantity: str
@@ -169,12 +171,12 @@ def _no_layer(res: dict) -> str:
     return f"no grain above {_g(grain_top_m(res) * MM)} mm in the window: no saltation layer"
 
 
-def _row(fig: str, quantity: str, value: float, sigma: float, unit: str, ours: str, holds: str, why: str) -> Finding:
-    return Finding(fig, CLAIMS[fig], quantity, float(value), float(sigma), unit, ours, holds, why)
+def _row(fig: str, quantity: str, value: float, sigma: float, unit: str, ours: str, holds: str, why: str) -> SeedFinding:
+    return SeedFinding(fig, CLAIMS[fig], quantity, float(value), float(sigma), unit, ours, holds, why)
 
 
 # ------------------------------------------------------------------------------------ the findings
-def fig3(res: dict, diameter_m: float) -> Finding:
+def fig3(res: dict, diameter_m: float) -> SeedFinding:
     q = "contacts per snapshot per mm of height, below -1.0 mm / above 4.0 mm; thickness of the fall from 90 % to 1 %"
     b = res["binnings"].get("fine") or _main(res)
     n_c = int(res["window"].get("contact_snapshots", 0))
@@ -218,7 +220,7 @@ def fig3(res: dict, diameter_m: float) -> Finding:
     return _row("3", q, ratio, np.nan, "1", ours, _all(v_ratio, v_thin), why)
 
 
-def fig4(res: dict) -> Finding:
+def fig4(res: dict) -> SeedFinding:
     q = "height of the peak of |<u'v'>| (10 bins, bins with >= 100 samples) and its rise and fall"
     b = res["binnings"].get("bins10")
     if b is None:
@@ -273,7 +275,7 @@ def _slope(x: np.ndarray, y: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     return b, math.sqrt((max(chi2, 1.0) if use_w else chi2) / sxx)
 
 
-def fig5(res: dict) -> Finding:
+def fig5(res: dict) -> SeedFinding:
     q = "|C| in the lowest occupied bin; gain of |C| across the occupied column (weighted slope, main binning)"
     b = _main(res)
     h, _, _ = _edges(res, b)
@@ -303,7 +305,7 @@ def fig5(res: dict) -> Finding:
                 _all(v_bottom, v_trend), why)
 
 
-def fig6(res: dict) -> Finding:
+def fig6(res: dict) -> SeedFinding:
     q = "height of the R_xy peak above the surface (main binning); mean R_xy in the top of the box"
     b = _main(res)
     h, lo, up = _edges(res, b)
@@ -333,7 +335,7 @@ def fig6(res: dict) -> Finding:
                 _all(v_peak, v_top), f"{where}; {tail}")
 
 
-def fig7(res: dict) -> Finding:
+def fig7(res: dict) -> SeedFinding:
     q = "air shear stress at the top gas face vs the imposed stress; height where it first reaches 95 %"
     g = res["gas"]
     imp = g.get("imposed_pa")
@@ -360,7 +362,7 @@ def fig7(res: dict) -> Finding:
     return _row("7", q, v[-1], s[-1], "Pa", f"{_pm(v[-1], s[-1], 'Pa', 4)}; {reach}", _all(v_reach, v_grow), why)
 
 
-def fig8(res: dict) -> Finding:
+def fig8(res: dict) -> SeedFinding:
     q = "mean of air + R_xy - imposed above 20 mm; mean deficit below 20 mm (above the bed) relative to above"
     g = res["gas"]
     imp = g.get("imposed_pa")
@@ -397,7 +399,7 @@ def _roughness(lv: dict) -> float:
     return float(np.sqrt(np.mean(np.diff(F[sel]) ** 2))) if sel.sum() > 1 else float("nan")
 
 
-def fig9_10(res: dict, res_short: Optional[dict] = None) -> Finding:
+def fig9_10(res: dict, res_short: Optional[dict] = None) -> SeedFinding:
     q = "F_c at the lowest level with contacts; mean F_c over the levels inside the bed (paper values x imposed/14.7)"
     lv = res.get("levels")
     imp = res["gas"].get("imposed_pa")
@@ -431,7 +433,7 @@ def fig9_10(res: dict, res_short: Optional[dict] = None) -> Finding:
                 _all(v_bottom, v_mean), why)
 
 
-def fig12(res: dict) -> Finding:
+def fig12(res: dict) -> SeedFinding:
     q = "lambda of q0 exp(-h/lambda) above the surface, weighted R² of ln q; q of the top bed bin vs the extrapolation"
     fit = res.get("fit")
     if fit is None:
@@ -474,21 +476,21 @@ def fig12(res: dict) -> Finding:
                 _all(v_fit, v_creep), why)
 
 
-def evaluate(res: dict, diameter_m: float, res_short: Optional[dict] = None) -> list[Finding]:
+def evaluate(res: dict, diameter_m: float, res_short: Optional[dict] = None) -> list[SeedFinding]:
     """Every finding of PHYSICS.md section 6 against one analysis (``stats.analyse``'s result)."""
     return [fig3(res, diameter_m), fig4(res), fig5(res), fig6(res), fig7(res), fig8(res),
             fig9_10(res, res_short), fig12(res)]
 
 
 # ------------------------------------------------------------------------------------ output
-FIELDS = [f for f in Finding.__dataclass_fields__]
+FIELDS = [f for f in SeedFinding.__dataclass_fields__]
 
 
 def _cell(text: str) -> str:
     return str(text).replace("|", "\\|").replace("\n", " ")
 
 
-def markdown(findings: list[Finding], res: dict, name: str = "") -> str:
+def markdown(findings: list[SeedFinding], res: dict, name: str = "") -> str:
     """The table as Markdown, headed by the window and the uncertainty convention."""
     w, blk = res["window"], res["blocks"]
     lines = [
@@ -516,7 +518,7 @@ def markdown(findings: list[Finding], res: dict, name: str = "") -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_findings(findings: list[Finding], res: dict, out: Path, name: str = "") -> list[str]:
+def write_findings(findings: list[SeedFinding], res: dict, out: Path, name: str = "") -> list[str]:
     """findings.csv and findings.md into ``out``; returns their names."""
     out = Path(out)
     with open(out / "findings.csv", "w", newline="") as fh:
@@ -528,11 +530,11 @@ def write_findings(findings: list[Finding], res: dict, out: Path, name: str = ""
     return ["findings.csv", "findings.md"]
 
 
-def as_rows(findings: list[Finding]) -> list[dict]:
+def as_rows(findings: list[SeedFinding]) -> list[dict]:
     return [asdict(f) for f in findings]
 
 
-def from_store(report_dir: Path) -> tuple[list[Finding], dict, str]:
+def from_store(report_dir: Path) -> tuple[list[SeedFinding], dict, str]:
     """(findings, main result, scene name) from an existing ``stats.h5``, without re-reading the run."""
     path = Path(report_dir) / RunDir.STATS_H5
     if not path.is_file():
@@ -547,6 +549,6 @@ def from_store(report_dir: Path) -> tuple[list[Finding], dict, str]:
     return evaluate(res, diameter_m, short), res, str(name)
 
 
-def summary_lines(findings: list[Finding]) -> list[str]:
+def summary_lines(findings: list[SeedFinding]) -> list[str]:
     """One line per finding for the terminal."""
     return [f"  Fig. {f.figure:<6} {f.holds:<12} {f.ours}  ({f.why})" for f in findings]

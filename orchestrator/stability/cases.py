@@ -105,7 +105,7 @@ def stiff_quartz() -> dict:
 def largest_allowed_dt(data: dict, margin: float = 0.98) -> float:
     """The largest dem_dt_s the pre-flight's error thresholds allow (contact time and Rayleigh time)."""
     from ..contact_theory import contact_numbers
-    from ..preflight import DT_ERROR_FRACTION, RAYLEIGH_ERROR_FRACTION
+    from ..limits import DT_ERROR_FRACTION, RAYLEIGH_ERROR_FRACTION
     from ..scene import scene_from_dict
 
     nums = contact_numbers(scene_from_dict(data))
