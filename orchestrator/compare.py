@@ -41,6 +41,7 @@ from .contact_theory import (
     linear_restitution,
 )
 from .dem.reference.forces import contact_law
+from .dem.registry import make_solver
 from .output.contacts import read_contacts
 from .output.particles import ParticleFrame, iter_particles, read_particles
 from .placement import particle_total
@@ -85,11 +86,7 @@ class CompareReport:
 # ----------------------------------------------------------------- running
 def run_solver(name: str, scene: Scene, run_dir: Path, **kwargs):
     """Run one solver on ``scene`` in a fresh ``run_dir``; returns (result, wall time)."""
-    from .dem.liggghts.runner import LiggghtsSolver
-    from .dem.reference import ReferenceDem
-
-    cls = {"liggghts": LiggghtsSolver, "reference": ReferenceDem}[name]
-    solver = cls(scene, **kwargs)
+    solver = make_solver(name, scene, **kwargs)
     run_dir = Path(run_dir)
     if run_dir.exists():
         shutil.rmtree(run_dir)

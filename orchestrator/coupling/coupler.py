@@ -39,14 +39,14 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from ..dem.registry import make_peer
 from ..errors import SandstormError, SolverFailed
 from ..output.incomplete import aside_note, set_aside_incomplete
 from ..rundir import RunDir, write_atomic
 from ..scene import Scene
 from ..watchdog import Watchdog, WatchdogReport
 from . import checkpoint
-from .exchange_step import lag_carry, momentum_imbalance, particle_force, prepare_exchange
-from .peers import make_peer
+from .momentum import lag_carry, momentum_imbalance, particle_force, prepare_exchange
 
 STOP_GRACE_S = 5.0
 MOMENTUM_TOLERANCE = 1e-9
@@ -140,7 +140,7 @@ def run_coupled(
                                restore=resumed[0] if resumed else None)
         _write_pids(run_dir, gas, peer)
         timing.startup_s = time.perf_counter() - t_start
-        watch.check_particles(n0, n0 * dt_f, ids, x, v, solver=_dem_label(peer), log_file=_dem_log(peer))
+        watch.check_particles(n0, n0 * dt_f, ids, x, v, solver=peer.label, log_file=peer.log_file)
         watch.check_gas(n0, n0 * dt_f, state, log_file=gas.log_file)
         u = in_plane(state.U, two_d)
         if resumed is None:
@@ -184,7 +184,7 @@ def run_coupled(
                 t3 = time.perf_counter()
                 x, v = peer.advance(n, force)
                 t4 = time.perf_counter()
-            watch.check_particles(n, t_n, ids, x, v, solver=_dem_label(peer), log_file=_dem_log(peer))
+            watch.check_particles(n, t_n, ids, x, v, solver=peer.label, log_file=peer.log_file)
             timing.prepare_s += (t1 - t0) + (t3 - t2)
             timing.gas_s += t2 - t1
             timing.dem_s += t4 - t3
@@ -270,21 +270,11 @@ def _write_transport(run_dir: Path, rows: np.ndarray) -> None:
     write_atomic(RunDir(run_dir).transport_csv, "\n".join(lines) + "\n")
 
 
-def _dem_label(peer) -> str:
-    return "LIGGGHTS" if peer.name == "liggghts" else "reference DEM"
-
-
-def _dem_log(peer) -> Optional[Path]:
-    name = "log.liggghts" if peer.name == "liggghts" else "log.reference"
-    return Path(peer.run_dir) / name
-
-
 def _write_pids(run_dir: Path, gas, peer) -> None:
-    proc = getattr(peer, "proc", None)
     rec = {
         "coupler": os.getpid(),
         "sandFoam": gas.proc.pid if gas.proc is not None else None,
-        "dem": proc.pid if proc is not None else None,
+        "dem": peer.pid,
         "dem_solver": peer.name,
     }
     write_atomic(RunDir(run_dir).pids_json, json.dumps(rec) + "\n")
@@ -309,7 +299,7 @@ def _write_failure(run_dir: Path, exc: BaseException, step: int, t: float, note:
 def _stop_quietly(peer, gas) -> None:
     """Ask both solvers to stop (each writes its last output), killing whichever does not in time."""
     try:
-        peer.stop(timeout_s=STOP_GRACE_S) if peer.name == "liggghts" else peer.stop()
+        peer.stop(timeout_s=STOP_GRACE_S)
     except BaseException:
         pass
     try:

@@ -1,26 +1,56 @@
-"""The DEM solvers a run can use, by the name given to ``--dem``."""
+"""The DEMs a run can use, by the name given to ``--dem``: one lookup, one error.
+
+Each entry names a DEM's two classes (``orchestrator.dem.base``): the solver that runs a
+dry scene and the peer the coupler drives. They are imported only when asked for, so a
+DEM whose dependencies are missing does not stop the others.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from importlib import import_module
+from pathlib import Path
 
 from ..errors import SandstormError
 from ..scene import Scene
-from .base import DemSolver
+from .base import DemPeer, DemSolver
 
-SOLVERS = {
-    "liggghts": "orchestrator.dem.liggghts.runner:LiggghtsSolver",
-    "reference": "orchestrator.dem.reference.solver:ReferenceDem",
+
+@dataclass(frozen=True)
+class DemBackend:
+    solver: str
+    """``module:Class`` of its DemSolver"""
+    peer: str
+    """``module:Class`` of its DemPeer"""
+
+
+BACKENDS = {
+    "liggghts": DemBackend("orchestrator.dem.liggghts.runner:LiggghtsSolver", "orchestrator.dem.liggghts.peer:LiggghtsPeer"),
+    "reference": DemBackend("orchestrator.dem.reference.solver:ReferenceDem", "orchestrator.dem.reference.peer:ReferencePeer"),
 }
 
 
-def make_solver(name: str, scene: Scene) -> DemSolver:
+def available() -> tuple[str, ...]:
+    return tuple(BACKENDS)
+
+
+def make_solver(name: str, scene: Scene, **kwargs) -> DemSolver:
+    """The DEM ``name`` as a solver of ``scene`` (``kwargs`` go to its constructor)."""
+    return _load(name, "solver")(scene, **kwargs)
+
+
+def make_peer(name: str, scene: Scene, run_dir: Path) -> DemPeer:
+    """The DEM ``name`` as the coupler's peer in ``run_dir``."""
+    return _load(name, "peer")(scene, Path(run_dir))
+
+
+def _load(name: str, role: str):
     try:
-        target = SOLVERS[name]
+        target = getattr(BACKENDS[name], role)
     except KeyError:
-        raise SandstormError(f"--dem {name!r} is not a known solver; allowed: {', '.join(SOLVERS)}") from None
+        raise SandstormError(f"--dem {name!r} is not a known solver; allowed: {', '.join(BACKENDS)}") from None
     module, cls = target.split(":")
     try:
-        return getattr(import_module(module), cls)(scene)
+        return getattr(import_module(module), cls)
     except (ImportError, AttributeError) as exc:
         raise SandstormError(f"--dem {name!r}: solver unavailable ({exc})") from None

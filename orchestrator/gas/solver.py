@@ -28,7 +28,7 @@ from ..errors import ResultReadError, SetupError, SolverFailed
 from ..rundir import RunDir
 from ..scene import Scene
 from .case import CaseOptions, FieldValue, case_options, render_case, write_case
-from .exchange import FLAG_TURBULENT, Exchange, Record, wait_for_file
+from .records import FLAG_TURBULENT, Exchange, Record, wait_for_file
 from .foamio import read_internal_field, time_dirs
 from .mesh import BlockMesh, block_mesh
 from .profile import OpenFOAMProfile

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from orchestrator.errors import ResultReadError
-from orchestrator.gas import exchange as ex
+from orchestrator.gas import records as ex
 
 
 def test_header_is_64_bytes_little_endian(tmp_path):

@@ -23,6 +23,7 @@ ERROR_RE = re.compile(r"^(ERROR.*)$", re.MULTILINE)
 
 class LiggghtsSolver(DemSolver):
     name = "liggghts"
+    label = "LIGGGHTS"
 
     def __init__(self, scene: Scene, profile: Optional[LiggghtsProfile] = None):
         super().__init__(scene)

@@ -34,6 +34,7 @@ class ReferenceDem(DemSolver):
     """Vectorised NumPy soft-sphere DEM with the LIGGGHTS deck's contact laws."""
 
     name = "reference"
+    label = SOLVER_LABEL
 
     def __init__(self, scene: Scene, state: Optional[InitialState] = None,
                  inertia_factor: float = SPHERE_INERTIA_FACTOR):
@@ -72,15 +73,13 @@ class ReferenceDem(DemSolver):
 
     def execute(self, run_dir: Path, progress: Optional[ProgressCallback] = None) -> float:
         run_dir = Path(run_dir)
-        post = RunDir(run_dir).post
-        post.mkdir(parents=True, exist_ok=True)
+        RunDir(run_dir).post.mkdir(parents=True, exist_ok=True)
         s = self.scene
         dt = s.time.dem_dt_s
         total = s.time.steps
         dump_every = s.dem_steps_per_output
         thermo_every = s.dem_steps_per_thermo
         log_path = RunDir(run_dir).log(self.name)
-        box = self._box()
         t0 = time.perf_counter()
         with open(log_path, "w", buffering=1) as log:
             log.write(f"reference DEM (NumPy) for scene '{s.name}': {particle_total(s)} particles,"
@@ -98,13 +97,8 @@ class ReferenceDem(DemSolver):
                 ke, rke = eng.kinetic_energy()
                 log.write(f"{eng.step_count} {eng.n} {ke:.8g} {rke:.8g} {time.perf_counter() - t0:.6g}\n")
 
-            def dump():
-                write_particles(post / f"particles_{eng.step_count}.vtp", eng.particle_frame())
-                if s.output.contacts:
-                    write_contacts(post / f"contacts_{eng.step_count}.txt", eng.contact_frame(), box)
-
             thermo()
-            dump()
+            self.write_snapshot(run_dir, eng)
             report_every = max(1, min(thermo_every, dump_every, max(total // 200, 1)))
             try:
                 while eng.step_count < total:
@@ -116,7 +110,7 @@ class ReferenceDem(DemSolver):
                         eng.check()
                         thermo()
                     if eng.step_count % dump_every == 0:
-                        dump()
+                        self.write_snapshot(run_dir, eng)
                     if progress:
                         progress(eng.step_count, total)
             except SolverFailed as exc:
@@ -135,6 +129,13 @@ class ReferenceDem(DemSolver):
         if getattr(self, "_rebuilds", None) is not None:
             extra["neighbour_list_builds"] = self._rebuilds
         return collect_results(self.scene, Path(run_dir), self.name, extra=extra)
+
+    def write_snapshot(self, run_dir: Path, eng: ReferenceEngine) -> None:
+        """``post/particles_<step>.vtp`` (and ``post/contacts_<step>.txt`` when asked) of the engine now."""
+        post = RunDir(run_dir).post
+        write_particles(post / f"particles_{eng.step_count}.vtp", eng.particle_frame())
+        if self.scene.output.contacts:
+            write_contacts(post / f"contacts_{eng.step_count}.txt", eng.contact_frame(), self._box())
 
     def _box(self) -> tuple[tuple[float, float], ...]:
         dom = self.scene.domain

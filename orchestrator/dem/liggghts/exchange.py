@@ -1,6 +1,6 @@
 """The file exchange between the coupler and a DEM process, each fluid step.
 
-Same record format as the gas exchange (``orchestrator.gas.exchange``: 64-byte header
+Same record format as the gas exchange (``orchestrator.gas.records``: 64-byte header
 with magic, version, kind, step, shape; little-endian float64; written under a temporary
 name and renamed). Per fluid step n:
 
@@ -20,8 +20,8 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from ..errors import ResultReadError
-from ..gas.exchange import STOP_FILE, read_record, step_file, wait_for_file, write_record
+from ...errors import ResultReadError
+from ...gas.records import STOP_FILE, read_record, step_file, wait_for_file, write_record
 
 KIND_TO_DEM = 4
 KIND_FROM_DEM = 5

@@ -1,6 +1,6 @@
 """The LIGGGHTS side of a coupled run: one process that owns a LIGGGHTS instance.
 
-    python -m orchestrator.coupling.liggghts_worker RUN_DIR --exchange DIR --steps-per-exchange K
+    python -m orchestrator.dem.liggghts.worker RUN_DIR --exchange DIR --steps-per-exchange K
         --exchanges N --coupler-pid PID [--timeout S] [--deck FILE] [--first-exchange N0]
         [--checkpoint-every M]
 
@@ -22,18 +22,19 @@ from pathlib import Path
 
 import numpy as np
 
-from ..dem.liggghts.deck import DECK_FILE
-from ..dem.liggghts.library import LiggghtsLibrary
-from ..gas.exchange import wait_for_file
-from ..process import pid_alive
-from .dem_exchange import DemExchange, restart_file_name
+from ...gas.records import wait_for_file
+from ...process import pid_alive
+from ...rundir import RunDir
+from .deck import DECK_FILE
+from .exchange import DemExchange, restart_file_name
+from .library import LiggghtsLibrary
 
 EXIT_PEER_GONE = 3
 EXIT_INVARIANT = 4
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="liggghts_worker")
+    ap = argparse.ArgumentParser(prog="orchestrator.dem.liggghts.worker")
     ap.add_argument("run_dir", type=Path)
     ap.add_argument("--exchange", type=Path, required=True)
     ap.add_argument("--steps-per-exchange", type=int, required=True)
@@ -48,7 +49,7 @@ def main(argv: list[str] | None = None) -> int:
 
     os.chdir(args.run_dir)
     ex = DemExchange(args.exchange)
-    lmp = LiggghtsLibrary(log_file=Path("log.liggghts"))
+    lmp = LiggghtsLibrary(log_file=RunDir(".").log("liggghts"))  # the run directory is the cwd
 
     def fail(code: int, message: str) -> int:
         lmp.set_logging(True)

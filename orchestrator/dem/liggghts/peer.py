@@ -1,0 +1,156 @@
+"""LIGGGHTS as the coupler's DEM peer: a worker process driven through exchange files.
+
+``start()`` launches ``orchestrator.dem.liggghts.worker`` and returns the initial
+(ids, x, v); ``send(n, force)`` hands it the forces of fluid step n, ``receive(n)`` waits
+for the state it then writes. ``save_checkpoint`` moves the worker's restart file into
+the checkpoint being built; ``start(..., restore=directory)`` renders a deck that
+continues from one.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ...errors import SolverFailed, last_lines
+from ...placement import particle_total
+from ...process import ManagedProcess, exit_text
+from ...rundir import RunDir
+from ...scene import Scene
+from .deck import render_deck
+from .exchange import DemExchange, restart_file_name
+from .runner import LiggghtsSolver
+
+WORKER_LOG = "log.liggghts-worker"
+RESTART_DECK = "in.liggghts-restart"
+CHECKPOINT_FILE = "dem.restart"
+
+
+class LiggghtsPeer:
+    """LIGGGHTS in its own process (``orchestrator.dem.liggghts.worker``) behind file exchange."""
+
+    name = "liggghts"
+    label = "LIGGGHTS"
+
+    def __init__(self, scene: Scene, run_dir: Path, timeout_s: float = 120.0):
+        self.scene = scene
+        self.run_dir = Path(run_dir)
+        self.timeout_s = timeout_s
+        self.exchange = DemExchange(RunDir(self.run_dir).dem_exchange)
+        self.proc: ManagedProcess | None = None
+        self.n = particle_total(scene)
+        self.timing = {"write_s": 0.0, "wait_s": 0.0, "read_s": 0.0}
+
+    @property
+    def log_file(self) -> Path:
+        return RunDir(self.run_dir).log(self.name)
+
+    @property
+    def pid(self) -> int | None:
+        return self.proc.pid if self.proc is not None else None
+
+    def write_input(self) -> None:
+        LiggghtsSolver(self.scene).write_input(self.run_dir)
+
+    def start(self, first_step: int = 0, last_step: int | None = None, checkpoint_every: int = 0,
+              restore: Path | None = None):
+        self.exchange.prepare()
+        c = self.scene.coupling
+        fluid_steps = last_step if last_step is not None else self.scene.fluid_steps
+        argv = [
+            sys.executable, "-m", "orchestrator.dem.liggghts.worker", str(self.run_dir.resolve()),
+            "--exchange", str(self.exchange.dir.resolve()),
+            "--steps-per-exchange", str(c.dem_steps_per_fluid_step),
+            "--exchanges", str(fluid_steps),
+            "--coupler-pid", str(os.getpid()),
+            "--timeout", f"{self.timeout_s:g}",
+            "--thermo-every", str(self.scene.dem_steps_per_thermo),
+            "--first-exchange", str(first_step),
+            "--checkpoint-every", str(checkpoint_every),
+        ]
+        if restore is not None:
+            rel = os.path.relpath(Path(restore) / CHECKPOINT_FILE, self.run_dir)
+            (self.run_dir / RESTART_DECK).write_text(render_deck(self.scene, restart_file=rel))
+            argv += ["--deck", RESTART_DECK]
+        self._log = open(self.run_dir / WORKER_LOG, "wb")
+        env = dict(os.environ)
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(Path(__file__).resolve().parents[3]),
+                                                          env.get("PYTHONPATH")]))
+        self.proc = ManagedProcess(argv, cwd=self.run_dir, stdout=self._log, env=env, name="LIGGGHTS worker")
+        self.command = argv
+        ids, x, v, _ = self._receive(first_step)
+        self.ids = ids
+        return ids, x, v
+
+    def save_checkpoint(self, step: int, directory: Path) -> None:
+        """Move the worker's restart file of fluid step ``step`` into the checkpoint being built."""
+        src = self.run_dir / restart_file_name(step)
+        if not src.is_file():
+            raise SolverFailed(self.label, f"no restart file {src.name} after fluid step {step}",
+                               command=self.command, run_dir=self.run_dir, log_file=self.log_file)
+        os.replace(src, Path(directory) / CHECKPOINT_FILE)
+
+    def _alive(self) -> bool:
+        return self.proc is not None and self.proc.poll() is None
+
+    def _receive(self, step: int):
+        path = self.exchange.from_dem(step)
+        t0 = time.perf_counter()
+        outcome = self.exchange.wait(path, self.timeout_s, self._alive)
+        t1 = time.perf_counter()
+        if outcome != "ready":
+            rc = self.proc.poll() if self.proc else None
+            t = step * self.scene.coupling.fluid_dt_s
+            reason = (f"the LIGGGHTS worker (pid {self.proc.pid}) {exit_text(rc)} during fluid step {step}"
+                      f" (t = {t:.6g} s)" if outcome == "dead"
+                      else f"no state for fluid step {step} (t = {t:.6g} s) within {self.timeout_s:g} s")
+            if self._log is not None:
+                self._log.flush()
+            worker_tail = last_lines(self.run_dir / WORKER_LOG, 6)
+            if worker_tail:
+                reason += "\n  last lines of " + WORKER_LOG + ":\n" + "\n".join("    " + ln for ln in worker_tail)
+            raise SolverFailed(self.label, reason, command=self.command, run_dir=self.run_dir,
+                               log_file=self.log_file)
+        out = self.exchange.read_state(step, self.n)
+        self.timing["wait_s"] += t1 - t0
+        self.timing["read_s"] += time.perf_counter() - t1
+        return out
+
+    def send(self, step: int, force: np.ndarray) -> None:
+        """Hand the forces of fluid step ``step`` to the worker, which starts advancing at once."""
+        t0 = time.perf_counter()
+        self.exchange.write_forces(step, force, time=step * self.scene.coupling.fluid_dt_s)
+        self.timing["write_s"] += time.perf_counter() - t0
+
+    def receive(self, step: int):
+        _, x, v, _ = self._receive(step)
+        return x, v
+
+    def advance(self, step: int, force: np.ndarray):
+        self.send(step, force)
+        return self.receive(step)
+
+    def stop(self, timeout_s: float = 30.0) -> None:
+        """Ask the worker to stop (stop file), wait up to ``timeout_s``, then end it for sure."""
+        if self.proc is None:
+            return
+        if self.proc.poll() is None:
+            (self.exchange.dir / ".stop.tmp").write_text("stop\n")
+            os.replace(self.exchange.dir / ".stop.tmp", self.exchange.stop_file)
+            try:
+                self.proc.wait(timeout_s)
+            except Exception:
+                pass
+        self.close()
+
+    def close(self) -> None:
+        if self.proc is not None:
+            self.proc.stop()
+            self.proc = None
+        if getattr(self, "_log", None) is not None:
+            self._log.close()
+            self._log = None
