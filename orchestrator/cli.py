@@ -168,15 +168,15 @@ def bench(
     """Benchmarks that print ratios measured in one run."""
     try:
         if what == "dem":
-            from .bench_dem import main as bench_main
+            from .bench.dem import main as bench_main
 
             bench_main([])
         elif what == "coupling":
-            from .bench_coupling import main as bench_main
+            from .bench.coupling import main as bench_main
 
             bench_main(["--seed-size"] if seed_size else [])
         elif what == "effects":
-            from .bench_effects import main as bench_main
+            from .bench.effects import main as bench_main
 
             bench_main([])
         else:

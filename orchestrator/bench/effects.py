@@ -1,6 +1,6 @@
 """What each optional effect costs: the quickstart with one effect switched at a time.
 
-    python -m orchestrator.bench_effects [--scene cases/quickstart] [--steps N] [--repeat R]
+    python -m orchestrator.bench.effects [--scene cases/quickstart] [--steps N] [--repeat R]
 
 Every variant runs the same N fluid steps of the coupler loop (start-up excluded) and the
 table shows the wall time per fluid step and its change against the scene as given (its gas
@@ -19,9 +19,9 @@ import statistics
 import tempfile
 from pathlib import Path
 
-from .bench_coupling import _with, coupled_loop, dem_alone_per_step
-from .effects import effect_names
-from .scene import Scene, load_scene
+from ..effects import effect_names
+from ..scene import Scene, load_scene
+from .coupling import coupled_loop, dem_alone_per_step, with_sections
 
 CLOSURES = ("k-epsilon", "k-epsilon-two-phase", "mixing-length", "laminar")
 MIXING_LENGTH_FORMS = ("air-velocity", "solid-fraction")  # the default form first
@@ -43,7 +43,7 @@ def closure_variants(scene: Scene) -> list[tuple[str, Scene]]:
     for t in CLOSURES:
         forms = [{"mixing_length": f} for f in MIXING_LENGTH_FORMS] if t == "mixing-length" else [{}]
         for form in forms:
-            sc = _with(scene, gas={"turbulence": t, **form})
+            sc = with_sections(scene, gas={"turbulence": t, **form})
             if closure_label(sc) != closure_label(scene):
                 out.append((f"gas: {closure_label(sc)}", sc))
     return out
@@ -52,15 +52,15 @@ def closure_variants(scene: Scene) -> list[tuple[str, Scene]]:
 def variants(scene: Scene) -> list[tuple[str, Scene]]:
     c = scene.contact
     out = [(f"as given ({closure_label(scene)})", scene)]
-    out.append(("rotation off", _with(scene, particles={"rotation": False})))
+    out.append(("rotation off", with_sections(scene, particles={"rotation": False})))
     friction_off = {"friction": 0.0}
     if c.law == "hooke/stiffness":
         friction_off.update(kt_n_m=0.0, gammat_kg_s=0.0)
-    out.append(("tangential friction off", _with(scene, contact=friction_off)))
-    out.append(("one-way coupling", _with(scene, coupling={"two_way": False})))
+    out.append(("tangential friction off", with_sections(scene, contact=friction_off)))
+    out.append(("one-way coupling", with_sections(scene, coupling={"two_way": False})))
     out.extend(closure_variants(scene))
-    out.append(("smoothed void fraction", _with(scene, coupling={"void_fraction": "smoothed"})))
-    out.append(("linear gas interpolation", _with(scene, coupling={"velocity_interpolation": "linear"})))
+    out.append(("smoothed void fraction", with_sections(scene, coupling={"void_fraction": "smoothed"})))
+    out.append(("linear gas interpolation", with_sections(scene, coupling={"velocity_interpolation": "linear"})))
     return out
 
 
@@ -84,7 +84,7 @@ def main(argv=None) -> int:
     cases = variants(scene)
     times: list[list[float]] = [[] for _ in range(len(cases) + 1)]
     dry_label = "dry (no gas, drag, coupling)"
-    dry_changed = ", ".join(sorted(effect_names(scene) - effect_names(_with(scene, gas=None, coupling=None))))
+    dry_changed = ", ".join(sorted(effect_names(scene) - effect_names(with_sections(scene, gas=None, coupling=None))))
     with tempfile.TemporaryDirectory(prefix="sandstorm-effects-") as tmp:
         for r in range(args.repeat):
             work = Path(tmp) / f"round{r}"

@@ -17,7 +17,7 @@ expensive side). Widths are chosen for about 1k, 5k and 20k particles.
   running 50 steps (which include neighbour builds), minus what was allocated before
   (the initial state), per particle, in a separate untimed run.
 
-Run as ``python -m orchestrator.bench_dem``; ``--quick`` uses fewer steps.
+Run as ``python -m orchestrator.bench.dem``; ``--quick`` uses fewer steps.
 """
 
 from __future__ import annotations
@@ -33,10 +33,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .dem.liggghts.deck import DATA_FILE, DECK_FILE, render_data_file, render_deck
-from .placement import InitialState
-from .rundir import RunDir
-from .scene.model import Scene
+from ..dem.liggghts.deck import DATA_FILE, DECK_FILE, render_data_file, render_deck
+from ..placement import InitialState
+from ..rundir import RunDir
+from ..scene.model import Scene
 
 ROWS = 20
 SIZES = (1000, 5000, 20000)
@@ -90,7 +90,7 @@ def _with_steps(scene: Scene, steps: int) -> Scene:
 
 
 def time_liggghts(scene: Scene, state: InitialState, steps: int, work: Path) -> dict:
-    from .dem.liggghts.runner import LiggghtsSolver
+    from ..dem.liggghts.runner import LiggghtsSolver
 
     walls, loops = [], []
     for k, nsteps in enumerate((WARMUP, WARMUP + steps)):
@@ -114,7 +114,7 @@ def time_liggghts(scene: Scene, state: InitialState, steps: int, work: Path) -> 
 
 
 def time_reference(scene: Scene, state: InitialState, steps: int) -> dict:
-    from .dem.reference.engine import ReferenceEngine
+    from ..dem.reference.engine import ReferenceEngine
 
     eng = ReferenceEngine(scene, state)
     eng.step(WARMUP)
@@ -127,7 +127,7 @@ def time_reference(scene: Scene, state: InitialState, steps: int) -> dict:
 
 
 def memory_reference(scene: Scene, state: InitialState) -> float:
-    from .dem.reference.engine import ReferenceEngine
+    from ..dem.reference.engine import ReferenceEngine
 
     tracemalloc.start()
     try:

@@ -1,6 +1,6 @@
 """Coupling overhead: a coupled run against the DEM alone and the gas alone on the same steps.
 
-    python -m orchestrator.bench_coupling [--steps N] [--seed-size]
+    python -m orchestrator.bench.coupling [--steps N] [--seed-size]
 
 For a scene and N fluid steps it measures, in one process:
 
@@ -20,14 +20,14 @@ import tempfile
 import time
 from pathlib import Path
 
-from .coupling.coupler import run_coupled
-from .dem.liggghts.runner import LiggghtsSolver
-from .scene import Scene, load_scene, scene_from_dict
+from ..coupling.coupler import run_coupled
+from ..dem.liggghts.runner import LiggghtsSolver
+from ..scene import Scene, load_scene, scene_from_dict
 
 LOOP_RE = re.compile(r"Loop time of ([0-9.eE+-]+) on")
 
 
-def _with(scene: Scene, **sections) -> Scene:
+def with_sections(scene: Scene, **sections) -> Scene:
     data = scene.model_dump(mode="json")
     for key, value in sections.items():
         if value is None:
@@ -49,7 +49,7 @@ def seed_sized(scene: Scene) -> Scene:
 
 def dem_alone_per_step(scene: Scene, work: Path, steps: int) -> float:
     """Seconds per DEM step of raw LIGGGHTS on the dry deck (LIGGGHTS' own loop time)."""
-    dry = _with(scene, gas=None, coupling=None, time={"duration_s": steps * scene.time.dem_dt_s},
+    dry = with_sections(scene, gas=None, coupling=None, time={"duration_s": steps * scene.time.dem_dt_s},
                 output={"particles_interval_s": steps * scene.time.dem_dt_s, "contacts": False})
     run = work / "dem-alone"
     solver = LiggghtsSolver(dry)
@@ -60,8 +60,8 @@ def dem_alone_per_step(scene: Scene, work: Path, steps: int) -> float:
 
 
 def gas_alone_per_step(scene: Scene, work: Path, steps: int) -> float:
-    from .gas.case import case_options
-    from .gas.solver import GasSolver
+    from ..gas.case import case_options
+    from ..gas.solver import GasSolver
 
     dt = scene.coupling.fluid_dt_s
     walls = {}
@@ -91,7 +91,7 @@ def bench(scene: Scene, steps: int) -> list[dict]:
         dem = dem_alone_per_step(scene, work, steps * k) * steps * k
         gas = gas_alone_per_step(scene, work, steps) * steps
         for schedule in ("sequential", "concurrent"):
-            sc = _with(scene, coupling={"schedule": schedule})
+            sc = with_sections(scene, coupling={"schedule": schedule})
             coupled = coupled_loop(sc, work / schedule, steps)
             rows.append({"scene": scene.name, "schedule": schedule, "particles": scene.particles.count,
                          "fluid_steps": steps, "coupled_s": coupled["loop_s"], "dem_alone_s": dem,

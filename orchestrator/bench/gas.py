@@ -1,6 +1,6 @@
 """Benchmark of the gas phase: sandFoam (coupled, through exchange files) vs stock pimpleFoam.
 
-    .venv/bin/python benchmarks/gas_bench.py [--steps 200] [--cells-x 50 --cells-y 100]
+    python -m orchestrator.bench.gas [--steps 200] [--cells-x 50 --cells-y 100]
 
 Both run the same case: the seed's 0.15 m x 0.35 m 2D box, k-epsilon, u* = 3.5 m/s,
 dt_f = 2e-5 s, ~5,000 cells, a 2D initial velocity (so the pressure solve is real work).
@@ -22,18 +22,14 @@ from __future__ import annotations
 import argparse
 import re
 import shutil
-import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from orchestrator.gas import GasSolver, OpenFOAMProfile, case_options  # noqa: E402
-from orchestrator.gas.mesh import block_mesh  # noqa: E402
-from orchestrator.scene import scene_from_dict  # noqa: E402
+from ..gas import GasSolver, OpenFOAMProfile, case_options
+from ..gas.mesh import block_mesh
+from ..scene import scene_from_dict
 
 
 def bench_scene(cells_x: int, cells_y: int, dt: float, duration: float):

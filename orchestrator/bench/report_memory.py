@@ -6,7 +6,7 @@ then builds the report of each in a fresh child process and prints the child's
 peak resident set (ru_maxrss) and the peak of Python/numpy allocations
 (tracemalloc). Streaming means both stay flat with the number of snapshots.
 
-    python benchmarks/report_memory.py [--work DIR] [--intervals 0.025 0.0025]
+    python -m orchestrator.bench.report_memory [--work DIR] [--intervals 0.025 0.0025]
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CASE = ROOT / "cases" / "settling" / "scene.toml"
 
 CHILD = r"""
