@@ -18,7 +18,7 @@ from .rundir import RunDir, prepare_run_dir
 from .saltation import measure_saltation
 from .scene import load_scene, resolve_scene_path
 from .stats.bedwind import wind_over_bed
-from .summary import summarise, write_summary
+from .summary import coupled_summary, summarise, write_summary
 
 STALE_OUTPUTS = (RunDir.POST, RunDir.PARTICLES_PVD, RunDir.SUMMARY_JSON)
 
@@ -125,8 +125,6 @@ def run_scene(
         )
     summary = summarise(scene, result, wall)
     if coupled is not None:
-        from .coupling.summary import coupled_summary
-
         summary.update(coupled_summary(scene, coupled))
         summary.update(air_and_sand(scene, run_dir))
     summary["run_dir"] = str(run_dir)

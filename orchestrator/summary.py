@@ -1,9 +1,10 @@
-"""The short summary of a finished run: ``summary.json`` and a few printed lines."""
+"""The short summary of a finished run: ``summary.json`` (dry and coupled) and a few printed lines."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -14,6 +15,9 @@ from .output.contacts import read_contacts
 from .output.particles import read_particles
 from .rundir import RunDir, write_atomic
 from .scene import Scene
+
+if TYPE_CHECKING:
+    from .coupling.coupler import CoupledResult
 
 
 def summarise(scene: Scene, result: DemResult, wall_time_s: float) -> dict:
@@ -45,6 +49,32 @@ def summarise(scene: Scene, result: DemResult, wall_time_s: float) -> dict:
         out["final_coordination_number"] = 2.0 * contacts.count / max(frame.count, 1)
     out.update(result.extra)
     return out
+
+
+def coupled_summary(scene: Scene, r: CoupledResult) -> dict:
+    """What a coupled run adds: transport rate, exchange balance, where the time went."""
+    t, q = r.transport[:, 0], r.transport[:, 1]
+    late = t >= 0.5 * t[-1]
+    tm = r.timing
+    loop = tm.prepare_s + tm.gas_s + tm.dem_s
+    return {
+        "fluid_steps": r.fluid_steps,
+        "transport_rate_final_kg_m_s": float(q[-1]),
+        "transport_rate_mean_second_half_kg_m_s": float(q[late].mean()),
+        "max_momentum_imbalance": r.max_momentum_imbalance,
+        "cells_at_alpha_min_max": r.bounded_cells_max,
+        "time_startup_s": tm.startup_s,
+        "time_gas_steps_s": tm.gas_s,
+        "time_dem_steps_s": tm.dem_s,
+        "time_coupler_exchange_s": tm.prepare_s,
+        "coupler_fraction_of_loop": tm.prepare_s / loop if loop else float("nan"),
+        "exchange_timing": tm.extra,
+        "top_shear_stress_pa": scene.gas.shear_stress_pa,
+        "transport_file": RunDir.TRANSPORT_CSV,
+        "q_samples": int(len(q)),
+        "q_std_second_half_kg_m_s": float(np.std(q[late])),
+        "watchdog": r.watchdog.as_dict() if getattr(r, "watchdog", None) is not None else None,
+    }
 
 
 def write_summary(run_dir: Path, summary: dict) -> None:
