@@ -25,6 +25,12 @@ Checkpoints (``orchestrator.coupling.checkpoint``) are written every
 ``output.checkpoint_interval_s`` and after the last step; ``restart=True`` continues the
 run from the last complete one (the reference DEM then repeats the uninterrupted run bit
 for bit).
+
+The loop in steps: :class:`Cadence` (what happens at which fluid step), :class:`CouplerState`
+(what is carried between steps, loaded on a restart and saved in a checkpoint) and
+:class:`CouplerLoop` (start, one method per schedule, the bookkeeping after a step, failure
+handling). ``run_coupled`` takes the gas solver and the DEM peer as arguments, so that the
+loop runs in unit tests with stand-ins.
 """
 
 from __future__ import annotations
@@ -39,6 +45,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from ..dem.base import DemPeer
 from ..dem.registry import make_peer
 from ..errors import SandstormError, SolverFailed
 from ..output.incomplete import aside_note, set_aside_incomplete
@@ -81,6 +88,90 @@ def transport_rate(scene: Scene, v: np.ndarray) -> float:
     return float(scene.particles.mass_kg * v[:, 0].sum() / (scene.domain.length_x_m * scene.depth_m))
 
 
+@dataclass(frozen=True)
+class Cadence:
+    """How often the loop does what, in fluid steps, for one run segment."""
+
+    last: int
+    """the segment's last fluid step"""
+    dem_steps: int
+    """DEM steps per fluid step"""
+    q_every: int
+    csv_every: int
+    """transport.csv is rewritten at every particle output: a long run's Q(t) can be watched"""
+    checkpoint_every: int
+    """0: at the end only; -1: never (a run cut short by max_fluid_steps, as benchmarks do)"""
+
+    @classmethod
+    def of(cls, scene: Scene, max_fluid_steps: Optional[int] = None) -> "Cadence":
+        last = scene.fluid_steps if max_fluid_steps is None else min(scene.fluid_steps, max_fluid_steps)
+        return cls(
+            last=last,
+            dem_steps=scene.coupling.dem_steps_per_fluid_step,
+            q_every=scene.fluid_steps_per_thermo,
+            csv_every=scene.fluid_steps_per_output,
+            checkpoint_every=scene.fluid_steps_per_checkpoint if max_fluid_steps is None else -1,
+        )
+
+    def samples_q(self, n: int) -> bool:
+        return n % self.q_every == 0 or n == self.last
+
+    def writes_csv(self, n: int) -> bool:
+        return n % self.csv_every == 0
+
+    def checkpoints(self, n: int) -> bool:
+        ck = self.checkpoint_every
+        return ck >= 0 and (n == self.last or (ck != 0 and n % ck == 0))
+
+
+@dataclass
+class CouplerState:
+    """What the coupler carries from one fluid step to the next; a checkpoint saves it."""
+
+    step: int
+    """the last fluid step completed"""
+    carry: np.ndarray
+    """concurrent schedule: the lag's momentum still owed to the gas, per cell"""
+    rows: list[tuple[float, float]] = field(default_factory=list)
+    """(t, Q) samples of the transport rate"""
+    worst: float = 0.0
+    """largest momentum imbalance of a step so far"""
+    bounded_max: int = 0
+    """most cells held at alpha_min in a step so far"""
+
+    @classmethod
+    def fresh(cls, n_cells: int) -> "CouplerState":
+        return cls(step=0, carry=np.zeros((n_cells, 3)))
+
+    @classmethod
+    def load(cls, directory: Path, step: int) -> "CouplerState":
+        saved = checkpoint.load_coupler_state(directory)
+        return cls(step=step, carry=saved["carry"], rows=[tuple(r) for r in saved["transport"]],
+                   worst=saved["worst"], bounded_max=saved["bounded"])
+
+    def save(self, staging: Path) -> None:
+        checkpoint.save_coupler_state(staging, self.carry, np.array(self.rows), self.worst, self.bounded_max)
+
+    def transport(self) -> np.ndarray:
+        return np.array(self.rows) if self.rows else np.zeros((0, 2))
+
+
+@dataclass(frozen=True)
+class _Phases:
+    """Clock readings of one fluid step: prepare | gas | prepare | DEM."""
+
+    t0: float
+    t1: float
+    t2: float
+    t3: float
+    t4: float
+
+    def add_to(self, timing: CouplingTiming) -> None:
+        timing.prepare_s += (self.t1 - self.t0) + (self.t3 - self.t2)
+        timing.gas_s += self.t2 - self.t1
+        timing.dem_s += self.t4 - self.t3
+
+
 def run_coupled(
     scene: Scene,
     run_dir: Path,
@@ -89,150 +180,214 @@ def run_coupled(
     live: Optional[dict] = None,
     max_fluid_steps: Optional[int] = None,
     restart: bool = False,
+    *,
+    gas=None,
+    peer: Optional[DemPeer] = None,
 ) -> CoupledResult:
-    """Run the coupled scene in ``run_dir``; with ``restart`` continue from its last checkpoint."""
+    """Run the coupled scene in ``run_dir``; with ``restart`` continue from its last checkpoint.
+
+    ``gas`` (a ``GasSolver``) and ``peer`` (a ``DemPeer``) default to sandFoam and the DEM
+    named by ``dem``; unit tests pass light stand-ins instead.
+    """
     from ..gas.case import case_options
     from ..gas.mesh import block_mesh
     from ..gas.solver import GasSolver
 
-    c = scene.coupling
-    gas_cfg = scene.gas
     mesh = block_mesh(scene)
-    volumes = mesh.volumes()
-    n_fluid = scene.fluid_steps
-    if max_fluid_steps is not None:
-        n_fluid = min(n_fluid, max_fluid_steps)
-    k = c.dem_steps_per_fluid_step
-    q_every = scene.fluid_steps_per_thermo
-    # transport.csv is rewritten at every particle output: a long run's Q(t) can be watched
-    csv_every = scene.fluid_steps_per_output
-    # a run cut short by max_fluid_steps (benchmarks) writes no checkpoints
-    ck_every = scene.fluid_steps_per_checkpoint if max_fluid_steps is None else -1
-    timing = CouplingTiming()
+    cadence = Cadence.of(scene, max_fluid_steps)
     t_start = time.perf_counter()
-    resumed = None
+    state = CouplerState.fresh(mesh.n_cells)
+    restore = None
     if restart:
-        ck_dir, info = checkpoint.for_restart(run_dir, scene, dem)
+        restore, info = checkpoint.for_restart(run_dir, scene, dem)
         checkpoint.prune_after(run_dir, info, GasSolver.case_dir(run_dir))
         checkpoint.set_aside_logs(run_dir, info.step)
-        resumed = (ck_dir, info, checkpoint.load_coupler_state(ck_dir))
-    gas = GasSolver(scene, options=case_options(scene, start_time=resumed[1].gas_time) if resumed else None)
+        state = CouplerState.load(restore, info.step)
+        if gas is None:
+            gas = GasSolver(scene, options=case_options(scene, start_time=info.gas_time))
+    if gas is None:
+        gas = GasSolver(scene)
     gas.write_input(run_dir)
-    peer = make_peer(dem, scene, run_dir)
+    if peer is None:
+        peer = make_peer(dem, scene, run_dir)
     peer.write_input()
-    watch = Watchdog(scene, run_dir, mesh=mesh, gas_log=gas.log_file)
-    dt_f = c.fluid_dt_s
-    two_d = scene.domain.dimension == "2d"
-    rows: list[tuple[float, float]] = []
-    worst = 0.0
-    bounded_max = 0
-    carry = np.zeros((mesh.n_cells, 3))
-    n0 = 0
-    if resumed is not None:
-        _, info, saved = resumed
-        n0 = info.step
-        rows = [tuple(r) for r in saved["transport"]]
-        worst, bounded_max, carry = saved["worst"], saved["bounded"], saved["carry"]
-    n = n0
+    loop = CouplerLoop(scene, run_dir, dem, mesh, gas, peer, cadence, state, progress, live)
     try:
-        state = gas.execute(run_dir, coupler_pid=os.getpid(), first_step=n0)
-        ids, x, v = peer.start(first_step=n0, last_step=n_fluid, checkpoint_every=ck_every,
-                               restore=resumed[0] if resumed else None)
-        _write_pids(run_dir, gas, peer)
-        timing.startup_s = time.perf_counter() - t_start
-        watch.check_particles(n0, n0 * dt_f, ids, x, v, solver=peer.label, log_file=peer.log_file)
-        watch.check_gas(n0, n0 * dt_f, state, log_file=gas.log_file)
-        u = in_plane(state.U, two_d)
-        if resumed is None:
-            rows.append((0.0, transport_rate(scene, v)))
-        concurrent = c.schedule == "concurrent"
-        for n in range(n0 + 1, n_fluid + 1):
-            t_n = n * dt_f
-            t0 = time.perf_counter()
-            feed = prepare_exchange(scene, mesh, volumes, x, v, u, carry if concurrent else None)
-            watch.check_void_fraction(n, t_n, feed.voids, c.alpha_min)
-            bounded_max = max(bounded_max, feed.voids.bounded_cells)
-            if concurrent:
-                # both solvers advance at once; the particles feel the previous gas velocity
-                force = particle_force(feed, u)
-                watch.check_forces(n, t_n, ids, force)
-                t1 = time.perf_counter()
-                gas.send(n, feed.alpha, feed.ksl, feed.source)
-                peer.send(n, force)
-                state = gas.receive(n)
-                t2 = t3 = time.perf_counter()
-                x, v = peer.receive(n)
-                t4 = time.perf_counter()
-                watch.check_gas(n, t_n, state, log_file=gas.log_file)
-                u = in_plane(state.U, two_d)
-                if c.two_way:
-                    carry = lag_carry(feed, force, u, gas_cfg.density_kg_m3, volumes, carry)
-            else:
-                t1 = time.perf_counter()
-                state = gas.step(feed.alpha, feed.ksl, feed.source)
-                watch.check_gas(n, t_n, state, log_file=gas.log_file)
-                u = in_plane(state.U, two_d)
-                t2 = time.perf_counter()
-                force = particle_force(feed, u)
-                watch.check_forces(n, t_n, ids, force)
-                if c.two_way:
-                    imbalance = momentum_imbalance(feed, force, u, gas_cfg.density_kg_m3, volumes)
-                    worst = max(worst, imbalance)
-                    if imbalance > MOMENTUM_TOLERANCE:
-                        raise SolverFailed("coupler", f"momentum exchange unbalanced by {imbalance:.3g} at fluid"
-                                           f" step {n} (t = {t_n:.6g} s)", run_dir=run_dir)
-                t3 = time.perf_counter()
-                x, v = peer.advance(n, force)
-                t4 = time.perf_counter()
-            watch.check_particles(n, t_n, ids, x, v, solver=peer.label, log_file=peer.log_file)
-            timing.prepare_s += (t1 - t0) + (t3 - t2)
-            timing.gas_s += t2 - t1
-            timing.dem_s += t4 - t3
-            timing.fluid_steps = n
-            if n % q_every == 0 or n == n_fluid:
-                q = transport_rate(scene, v)
-                rows.append((t_n, q))
-                if live is not None:
-                    live["Q"] = q
-            if n % csv_every == 0:
-                _write_transport(run_dir, np.array(rows))
-            if ck_every >= 0 and (n == n_fluid or (ck_every and n % ck_every == 0)):
-                _write_checkpoint(scene, run_dir, dem, n, peer, gas.case, carry, rows, worst, bounded_max)
-            if progress is not None:
-                progress(n * k, n_fluid * k)
-        peer.stop()
-        gas.stop()
+        loop.run(t_start, restore)
     except BaseException as exc:
-        # a failure, a dead solver or Ctrl-C: keep what was written readable and stop the
-        # other solver cleanly (its stop request, then a kill after a short grace)
-        _write_transport(run_dir, np.array(rows) if rows else np.zeros((0, 2)))
-        _write_failure(run_dir, exc, n, n * dt_f)
-        _stop_quietly(peer, gas)
-        note = aside_note(set_aside_incomplete(run_dir))
-        if note:
-            _write_failure(run_dir, exc, n, n * dt_f, note)
-            if isinstance(exc, SandstormError):
-                exc.add_detail(note)
+        loop.fail(exc)
         raise
     finally:
-        peer.close()
-        gas.kill()
-        _remove_pids(run_dir)
-        watch_report = watch.report
-    transport = np.array(rows)
+        loop.close()
+    transport = state.transport()
     _write_transport(run_dir, transport)
-    timing.extra = {"gas_exchange": _gas_timing(gas), "dem_exchange": dict(peer.timing)}
+    loop.timing.extra = {"gas_exchange": _gas_timing(gas), "dem_exchange": dict(peer.timing)}
     return CoupledResult(
         run_dir=run_dir,
         dem=dem,
-        fluid_steps=timing.fluid_steps,
+        fluid_steps=loop.timing.fluid_steps,
         wall_time_s=time.perf_counter() - t_start,
-        timing=timing,
+        timing=loop.timing,
         transport=transport,
-        max_momentum_imbalance=worst,
-        bounded_cells_max=bounded_max,
-        watchdog=watch_report,
+        max_momentum_imbalance=state.worst,
+        bounded_cells_max=state.bounded_max,
+        watchdog=loop.watch.report,
     )
+
+
+class CouplerLoop:
+    """The fluid-step loop of one run segment, step by step (see the module docstring)."""
+
+    def __init__(self, scene: Scene, run_dir: Path, dem: str, mesh, gas, peer: DemPeer, cadence: Cadence,
+                 state: CouplerState, progress: Optional[Callable[[int, int], None]] = None,
+                 live: Optional[dict] = None):
+        self.scene, self.run_dir, self.dem = scene, run_dir, dem
+        self.mesh, self.volumes = mesh, mesh.volumes()
+        self.gas, self.peer = gas, peer
+        self.cadence, self.state = cadence, state
+        self.progress, self.live = progress, live
+        self.watch = Watchdog(scene, run_dir, mesh=mesh, gas_log=gas.log_file)
+        self.timing = CouplingTiming()
+        self.dt_f = scene.coupling.fluid_dt_s
+        self.two_d = scene.domain.dimension == "2d"
+        self.n = state.step
+        """the fluid step in progress (named in failure.txt)"""
+
+    def run(self, t_start: float, restore: Optional[Path]) -> None:
+        """Start both solvers, run every fluid step of the segment, stop both."""
+        self.start(t_start, restore)
+        step = self.concurrent_step if self.scene.coupling.schedule == "concurrent" else self.sequential_step
+        for n in range(self.state.step + 1, self.cadence.last + 1):
+            self.n = n
+            step(n).add_to(self.timing)
+            self.after_step(n)
+        self.peer.stop()
+        self.gas.stop()
+
+    def start(self, t_start: float, restore: Optional[Path]) -> None:
+        """The gas's and the DEM's initial states, checked; the first Q sample of a fresh run."""
+        n0 = self.state.step
+        gas_state = self.gas.execute(self.run_dir, coupler_pid=os.getpid(), first_step=n0)
+        self.ids, self.x, self.v = self.peer.start(first_step=n0, last_step=self.cadence.last,
+                                                   checkpoint_every=self.cadence.checkpoint_every, restore=restore)
+        _write_pids(self.run_dir, self.gas, self.peer)
+        self.timing.startup_s = time.perf_counter() - t_start
+        self.check_particles(n0)
+        self.take_gas(n0, gas_state)
+        if restore is None:
+            self.state.rows.append((0.0, transport_rate(self.scene, self.v)))
+
+    def sequential_step(self, n: int) -> _Phases:
+        """The gas steps first; the DEM then feels the new gas velocity (balanced every step)."""
+        t0 = time.perf_counter()
+        feed = self.feed(n, carry=None)
+        t1 = time.perf_counter()
+        self.take_gas(n, self.gas.step(feed.alpha, feed.ksl, feed.source))
+        t2 = time.perf_counter()
+        force = self.force(n, feed)
+        if self.scene.coupling.two_way:
+            self.check_balance(n, feed, force)
+        t3 = time.perf_counter()
+        self.x, self.v = self.peer.advance(n, force)
+        t4 = time.perf_counter()
+        self.check_particles(n)
+        return _Phases(t0, t1, t2, t3, t4)
+
+    def concurrent_step(self, n: int) -> _Phases:
+        """Both solvers advance at once; the particles feel the previous gas velocity."""
+        t0 = time.perf_counter()
+        feed = self.feed(n, carry=self.state.carry)
+        force = self.force(n, feed)
+        t1 = time.perf_counter()
+        self.gas.send(n, feed.alpha, feed.ksl, feed.source)
+        self.peer.send(n, force)
+        gas_state = self.gas.receive(n)
+        t2 = t3 = time.perf_counter()
+        self.x, self.v = self.peer.receive(n)
+        t4 = time.perf_counter()
+        self.take_gas(n, gas_state)
+        if self.scene.coupling.two_way:
+            self.state.carry = lag_carry(feed, force, self.u, self.scene.gas.density_kg_m3, self.volumes,
+                                         self.state.carry)
+        self.check_particles(n)
+        return _Phases(t0, t1, t2, t3, t4)
+
+    def feed(self, n: int, carry: Optional[np.ndarray]):
+        """Void fraction and the gas's drag terms from the particles now, checked."""
+        feed = prepare_exchange(self.scene, self.mesh, self.volumes, self.x, self.v, self.u, carry)
+        self.watch.check_void_fraction(n, n * self.dt_f, feed.voids, self.scene.coupling.alpha_min)
+        self.state.bounded_max = max(self.state.bounded_max, feed.voids.bounded_cells)
+        return feed
+
+    def force(self, n: int, feed) -> np.ndarray:
+        """The drag on each particle from the gas velocity now, checked."""
+        force = particle_force(feed, self.u)
+        self.watch.check_forces(n, n * self.dt_f, self.ids, force)
+        return force
+
+    def take_gas(self, n: int, gas_state) -> None:
+        """Check the gas's state of step n; keep the velocity the particles feel."""
+        self.watch.check_gas(n, n * self.dt_f, gas_state, log_file=self.gas.log_file)
+        self.u = in_plane(gas_state.U, self.two_d)
+
+    def check_particles(self, n: int) -> None:
+        self.watch.check_particles(n, n * self.dt_f, self.ids, self.x, self.v, solver=self.peer.label,
+                                   log_file=self.peer.log_file)
+
+    def check_balance(self, n: int, feed, force: np.ndarray) -> None:
+        """Drag on the particles and the gas's momentum gain must cancel to round-off."""
+        imbalance = momentum_imbalance(feed, force, self.u, self.scene.gas.density_kg_m3, self.volumes)
+        self.state.worst = max(self.state.worst, imbalance)
+        if imbalance > MOMENTUM_TOLERANCE:
+            raise SolverFailed("coupler", f"momentum exchange unbalanced by {imbalance:.3g} at fluid"
+                               f" step {n} (t = {n * self.dt_f:.6g} s)", run_dir=self.run_dir)
+
+    def after_step(self, n: int) -> None:
+        """Q sample, transport.csv, checkpoint and progress, each at its own cadence."""
+        self.state.step = n
+        self.timing.fluid_steps = n
+        if self.cadence.samples_q(n):
+            q = transport_rate(self.scene, self.v)
+            self.state.rows.append((n * self.dt_f, q))
+            if self.live is not None:
+                self.live["Q"] = q
+        if self.cadence.writes_csv(n):
+            _write_transport(self.run_dir, self.state.transport())
+        if self.cadence.checkpoints(n):
+            self.write_checkpoint(n)
+        if self.progress is not None:
+            k = self.cadence.dem_steps
+            self.progress(n * k, self.cadence.last * k)
+
+    def write_checkpoint(self, n: int) -> None:
+        """Build the checkpoint of fluid step n in staging and commit it (see coupling.checkpoint)."""
+        t_n = n * self.dt_f
+        staging = checkpoint.begin(self.run_dir)
+        self.peer.save_checkpoint(n, staging)
+        self.state.save(staging)
+        info = checkpoint.CheckpointInfo(
+            step=n, time_s=t_n, dem_step=n * self.cadence.dem_steps, dem=self.dem,
+            gas_time=checkpoint.gas_time_name(self.gas.case, t_n), scene=checkpoint.comparable(self.scene),
+        )
+        checkpoint.commit(self.run_dir, info)
+
+    def fail(self, exc: BaseException) -> None:
+        """A failure, a dead solver or Ctrl-C: keep what was written readable and stop the
+        other solver cleanly (its stop request, then a kill after a short grace)."""
+        n, t = self.n, self.n * self.dt_f
+        _write_transport(self.run_dir, self.state.transport())
+        _write_failure(self.run_dir, exc, n, t)
+        _stop_quietly(self.peer, self.gas)
+        note = aside_note(set_aside_incomplete(self.run_dir))
+        if note:
+            _write_failure(self.run_dir, exc, n, t, note)
+            if isinstance(exc, SandstormError):
+                exc.add_detail(note)
+
+    def close(self) -> None:
+        self.peer.close()
+        self.gas.kill()
+        _remove_pids(self.run_dir)
 
 
 def in_plane(u_cells: np.ndarray, two_d: bool) -> np.ndarray:
@@ -243,20 +398,6 @@ def in_plane(u_cells: np.ndarray, two_d: bool) -> np.ndarray:
     out = np.array(u_cells, dtype=float)
     out[:, 2] = 0.0
     return out
-
-
-def _write_checkpoint(scene: Scene, run_dir: Path, dem: str, n: int, peer, gas_case: Path, carry: np.ndarray,
-                      rows: list, worst: float, bounded_max: int) -> None:
-    """Build the checkpoint of fluid step n in staging and commit it (see coupling.checkpoint)."""
-    t_n = n * scene.coupling.fluid_dt_s
-    staging = checkpoint.begin(run_dir)
-    peer.save_checkpoint(n, staging)
-    checkpoint.save_coupler_state(staging, carry, np.array(rows), worst, bounded_max)
-    info = checkpoint.CheckpointInfo(
-        step=n, time_s=t_n, dem_step=n * scene.coupling.dem_steps_per_fluid_step, dem=dem,
-        gas_time=checkpoint.gas_time_name(gas_case, t_n), scene=checkpoint.comparable(scene),
-    )
-    checkpoint.commit(run_dir, info)
 
 
 def _gas_timing(gas) -> dict:

@@ -1,0 +1,157 @@
+"""The coupler's loop with light stand-ins for sandFoam and the DEM: no solver runs.
+
+The stand-in gas holds a uniform wind; the stand-in DEM moves its grains by the drag it is
+handed. The real solvers are exercised by tests/coupling/test_coupled_runs.py.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orchestrator.coupling.coupler import Cadence, run_coupled
+from orchestrator.errors import SolverFailed
+from orchestrator.gas.mesh import block_mesh
+from orchestrator.gas.solver import ExchangeTiming, GasState
+from orchestrator.placement import initial_state
+from orchestrator.rundir import RunDir
+from orchestrator.scene import scene_from_dict
+from orchestrator.stability.cases import coupled_bed
+
+WIND_M_S = 2.0
+
+
+class FakeGas:
+    """A gas that never changes: U = (WIND_M_S, 0, 0) in every cell."""
+
+    proc = None
+
+    def __init__(self, scene, run_dir: Path):
+        self.n = block_mesh(scene).n_cells
+        self.log_file = Path(run_dir) / "log.fake-gas"
+        self.case = RunDir(run_dir).gas
+        self.timing = ExchangeTiming()
+        self.received: list[int] = []
+        self.stopped = False
+
+    def _state(self, step: int) -> GasState:
+        z = np.zeros(self.n)
+        u = np.zeros((self.n, 3))
+        u[:, 0] = WIND_M_S
+        return GasState(step, 0.0, u, z, z + 1e-5, z, z, False)
+
+    def write_input(self, run_dir: Path) -> None:
+        self.log_file.write_text("")
+
+    def execute(self, run_dir: Path, *, coupler_pid=None, first_step: int = 0) -> GasState:
+        return self._state(first_step)
+
+    def step(self, alpha, ksl, source) -> GasState:
+        self.received.append(len(self.received) + 1)
+        return self._state(len(self.received))
+
+    def send(self, step: int, alpha, ksl, source) -> None:
+        self.received.append(step)
+
+    def receive(self, step: int) -> GasState:
+        return self._state(step)
+
+    def stop(self, timeout_s: float = 60.0) -> int:
+        self.stopped = True
+        return 0
+
+    def kill(self) -> None:
+        pass
+
+
+class FakePeer:
+    """Grains that feel only the drag: v += F dt_f / m, x += v dt_f."""
+
+    name = "fake"
+    label = "fake DEM"
+    pid = None
+
+    def __init__(self, scene, run_dir: Path, fail_at: int | None = None):
+        self.scene, self.run_dir, self.fail_at = scene, Path(run_dir), fail_at
+        self.log_file = RunDir(run_dir).log(self.name)
+        self.timing = {"write_s": 0.0, "wait_s": 0.0, "read_s": 0.0}
+        self.stop_timeouts: list[float] = []
+        self.closed = False
+
+    def write_input(self) -> None:
+        pass
+
+    def start(self, first_step=0, last_step=None, checkpoint_every=0, restore=None):
+        s = initial_state(self.scene)
+        self.x, self.v = s.position_m.copy(), s.velocity_m_s.copy()
+        return np.arange(1, s.count + 1), self.x, self.v
+
+    def send(self, step: int, force) -> None:
+        self.pending = (step, force)
+
+    def receive(self, step: int):
+        sent, force = self.pending
+        assert sent == step
+        return self.advance(step, force)
+
+    def advance(self, step: int, force):
+        if step == self.fail_at:
+            raise SolverFailed(self.label, f"stand-in failure at fluid step {step}", run_dir=self.run_dir)
+        dt = self.scene.coupling.fluid_dt_s
+        self.v = self.v + force * dt / self.scene.particles.mass_kg
+        self.x = self.x + self.v * dt
+        return self.x, self.v
+
+    def save_checkpoint(self, step: int, directory: Path) -> None:
+        raise AssertionError("no checkpoint in a run cut short")
+
+    def stop(self, timeout_s: float = 30.0) -> None:
+        self.stop_timeouts.append(timeout_s)
+
+    def close(self) -> None:
+        self.closed = True
+
+
+def _scene(schedule: str = "sequential"):
+    data = coupled_bed("fake-loop", 0.5, duration=0.002)
+    data["coupling"]["schedule"] = schedule
+    return scene_from_dict(data)
+
+
+@pytest.mark.parametrize("schedule", ["sequential", "concurrent"])
+def test_loop_runs_every_fluid_step_with_fakes(tmp_path, schedule):
+    scene = _scene(schedule)
+    gas, peer = FakeGas(scene, tmp_path), FakePeer(scene, tmp_path)
+    res = run_coupled(scene, tmp_path, dem="fake", max_fluid_steps=6, gas=gas, peer=peer)
+    assert res.fluid_steps == 6 and gas.received == [1, 2, 3, 4, 5, 6]
+    assert gas.stopped and peer.closed and peer.stop_timeouts == [30.0]
+    assert res.max_momentum_imbalance < 1e-12
+    # the wind pushes the grains downstream: Q grows from zero
+    assert res.transport[0, 1] == 0.0 and res.transport[-1, 1] > 0.0
+    rd = RunDir(tmp_path)
+    assert rd.transport_csv.read_text().splitlines()[0] == "time_s,transport_rate_kg_m_s"
+    assert not rd.pids_json.exists() and not rd.failure_txt.exists()
+
+
+def test_a_failing_peer_leaves_failure_txt_and_stops_the_gas(tmp_path):
+    scene = _scene()
+    gas, peer = FakeGas(scene, tmp_path), FakePeer(scene, tmp_path, fail_at=3)
+    with pytest.raises(SolverFailed, match="stand-in failure at fluid step 3"):
+        run_coupled(scene, tmp_path, dem="fake", max_fluid_steps=6, gas=gas, peer=peer)
+    rd = RunDir(tmp_path)
+    assert rd.failure_txt.read_text().startswith("stopped at fluid step 3 (t = ")
+    assert gas.stopped is False  # its process is not running: nothing to ask
+    assert peer.stop_timeouts == [5.0] and peer.closed and not rd.pids_json.exists()
+    rows = rd.transport_csv.read_text().splitlines()
+    assert len(rows) >= 2  # the header and the initial sample at least
+
+
+def test_cadence_of_a_scene():
+    scene = _scene()
+    c = Cadence.of(scene)
+    assert c.last == scene.fluid_steps == 100 and c.dem_steps == 10
+    assert c.checkpoints(c.last) and not c.checkpoints(c.last - 1)
+    assert not Cadence.of(scene, max_fluid_steps=5).checkpoints(5)
+    assert c.samples_q(c.last) and c.writes_csv(c.csv_every)
