@@ -181,115 +181,196 @@ def _interp_rows(x_new: np.ndarray, x: np.ndarray, rows: np.ndarray) -> np.ndarr
     return rows[:, j] * (1 - w) + rows[:, j + 1] * w
 
 
+@dataclass(frozen=True)
+class Series:
+    """The per-snapshot series of the store: time, transport rate Q, mean height, contacts present."""
+
+    t: np.ndarray
+    Q: np.ndarray
+    ycm: np.ndarray
+    has_c: np.ndarray
+
+
+@dataclass(frozen=True)
+class Window:
+    """The time window the statistics average over, and the steady-state detection behind it."""
+
+    t0: float
+    t1: float
+    source: str
+    rows: np.ndarray
+    """the snapshot rows inside the window"""
+    eps: float
+    """the tolerance of the window's edges"""
+    steady_q: object
+    steady_y: object
+    t_ss: float
+    reached: bool
+
+
+@dataclass(frozen=True)
+class Accumulated:
+    """The window cut into bootstrap blocks, and the per-block sums of every binning."""
+
+    blocks: object
+    nblocks: int
+    tau: float
+    dt: float
+    surface: object
+    ns_b: np.ndarray
+    nc_b: np.ndarray
+    q_b: np.ndarray
+    acc: dict
+    """binning name -> _BlockSums"""
+    lev_f: np.ndarray
+    lev_c: np.ndarray
+    nlev: int
+    gas: Optional[dict]
+
+
 def analyse(store_path: Path, run: RunData, window: Optional[Sequence[float]] = None, opts: Options = Options(),
             binnings: Optional[Sequence[int]] = None, fine: bool = True) -> dict:
+    """The statistics of a sampled run: choose the window, accumulate per block, assemble the result."""
+    with h5py.File(store_path, "r") as h5:
+        gattrs = h5["grid"].attrs
+        grid = BaseGrid(float(gattrs["height_m"]), int(gattrs["bins"]))
+        series = read_series(h5["samples"], run.area_m2)
+        win = choose_window(series, window)
+        sums = accumulate(h5, grid, series, win, run, opts, binnings, fine)
+    return assemble(run, grid, series, win, sums, opts, fine)
+
+
+def read_series(s, area: float) -> Series:
+    return Series(t=s["time_s"][:], Q=s["flux_total"][:] / area, ycm=s["y_mean"][:], has_c=s["has_contacts"][:] > 0)
+
+
+def choose_window(series: Series, window: Optional[Sequence[float]] = None) -> Window:
+    """The given window, else from the detected steady state, else the last half of the run."""
+    t, Q, ycm = series.t, series.Q, series.ycm
+    st_q = detect_steady(t, Q, "Q")
+    st_y = detect_steady(t, ycm, "y_cm")
+    reached = st_q.reached and st_y.reached
+    t_ss = max(st_q.time_s, st_y.time_s) if reached else float("nan")
+    if window is None:
+        t0 = t_ss if reached else float(t[t.size // 2])
+        t1 = float(t[-1])
+        if reached:
+            window_source = "steady state detected"
+        else:
+            why = "; ".join(f"{st.signal}: {st.reason}" for st in (st_q, st_y) if not st.reached)
+            window_source = f"last half of the run (steady state not detected: {why})"
+    else:
+        t0, t1 = float(window[0]), float(window[1])
+        window_source = "given"
+    eps = 1e-9 * max(1.0, abs(t1))
+    rows = np.nonzero((t >= t0 - eps) & (t <= t1 + eps))[0]
+    if rows.size < 2:
+        raise ResultReadError(
+            f"window [{t0:g}, {t1:g}] s holds {rows.size} particle snapshot(s); at least 2 are needed"
+            f" (snapshots span {t[0]:g} to {t[-1]:g} s)"
+        )
+    return Window(t0, t1, window_source, rows, eps, st_q, st_y, t_ss, reached)
+
+
+def accumulate(h5, grid: BaseGrid, series: Series, win: Window, run: RunData, opts: Options,
+               binnings: Optional[Sequence[int]], fine: bool) -> Accumulated:
+    """Bootstrap blocks of the window, the bed surface, and every stored row summed per block."""
+    sc = run.scene
+    d = sc.particles.diameter_m
+    depth = sc.depth_m
+    lx = sc.domain.length_x_m
+    s = h5["samples"]
+    t, Q, has_c = series.t, series.Q, series.has_c
+    rows, t0, t1, eps = win.rows, win.t0, win.t1, win.eps
+    tw = t[rows]
+    dt = float(np.median(np.diff(tw)))
+    tau = integrated_correlation_time(Q[rows], dt)
+    blocks = make_blocks(tw, tau)
+    blk = blocks.block_of(tw)
+    nblocks = blocks.count
+
+    # surface from the window's mean packing
+    vol = np.zeros(grid.bins)
+    for _, vals in iter_rows(s["moments"]["vol"], rows):
+        vol += vals.sum(axis=0)
+    surface = find_surface(grid, vol, rows.size, lx, depth, d)
+    y_s = surface.height_m
+
+    ns_b = np.bincount(blk, minlength=nblocks).astype(float)
+    nc_b = np.bincount(blk, weights=has_c[rows].astype(float), minlength=nblocks)
+    q_b = np.bincount(blk, weights=Q[rows], minlength=nblocks)
+
+    eq = sorted(set(binnings if binnings is not None else opts.equal_bins))
+    bins_list = [equal_binning(grid, n) for n in eq]
+    if fine:
+        bins_list.append(fine_binning(grid, y_s + opts.fine_above_diameters * d))
+    acc = {b.name: _BlockSums(b, nblocks) for b in bins_list}
+    fine_b = acc["fine"].b if fine else None
+    nlev = fine_b.stop[-1] + 1 if fine else 0
+    lev_f = np.zeros((nblocks, nlev))
+    lev_c = np.zeros((nblocks, nlev))
+
+    for k, name in enumerate(MOMENTS):
+        for idx, vals in iter_rows(s["moments"][name], rows):
+            bi = blk[np.searchsorted(rows, idx)]
+            for a in acc.values():
+                np.add.at(a.mom[:, :, k], bi, a.b.aggregate(vals, axis=1))
+    crow = rows[has_c[rows]]
+    if crow.size:
+        for idx, vals in iter_rows(s["contact_mid"], crow):
+            bi = blk[np.searchsorted(rows, idx)]
+            for a in acc.values():
+                np.add.at(a.mid, bi, a.b.aggregate(vals, axis=1))
+        for ds, target in (("coll_force", "coll_f"), ("coll_count", "coll_c")):
+            for idx, vals in iter_rows(s[ds], crow):
+                bi = blk[np.searchsorted(rows, idx)]
+                for a in acc.values():
+                    np.add.at(getattr(a, target), bi, _level_average(a.b, vals))
+                if fine:
+                    np.add.at(lev_f if target == "coll_f" else lev_c, bi, vals[:, :nlev])
+
+    gas = None
+    if "gas" in h5:
+        g = h5["gas"]
+        gt = g["time_s"][:]
+        gsel = np.nonzero((gt >= t0 - eps) & (gt <= t1 + eps))[0]
+        if gsel.size:
+            gb = blocks.block_of(gt[gsel])
+            block_sums = {}
+            for ds in ("tau_faces", "u_rows"):  # a chunk of gas rows at a time, summed per block
+                acc_g = np.zeros((nblocks, g[ds].shape[1]))
+                for idx, vals in iter_rows(g[ds], gsel):
+                    np.add.at(acc_g, gb[np.searchsorted(gsel, idx)], vals)
+                block_sums[ds] = acc_g
+            gas = {
+                "y_faces": g["y_faces"][:],
+                "y_centres": g["y_centres"][:],
+                "tau_b": block_sums["tau_faces"],
+                "u_b": block_sums["u_rows"],
+                "n_b": np.bincount(gb, minlength=nblocks).astype(float),
+                "times": gsel.size,
+                "viscosity_source": str(g.attrs.get("viscosity_source", "")),
+                "alpha_source": str(g.attrs.get("alpha_source", "")),
+            }
+    return Accumulated(blocks, nblocks, tau, dt, surface, ns_b, nc_b, q_b, acc, lev_f, lev_c, nlev, gas)
+
+
+def assemble(run: RunData, grid: BaseGrid, series: Series, win: Window, sums: Accumulated, opts: Options,
+             fine: bool) -> dict:
+    """Point estimates from all blocks and bootstrap bands from re-weighted blocks, as one result."""
     sc = run.scene
     d = sc.particles.diameter_m
     area = run.area_m2
     depth = sc.depth_m
     lx = sc.domain.length_x_m
-    with h5py.File(store_path, "r") as h5:
-        gattrs = h5["grid"].attrs
-        grid = BaseGrid(float(gattrs["height_m"]), int(gattrs["bins"]))
-        s = h5["samples"]
-        t = s["time_s"][:]
-        Q = s["flux_total"][:] / area
-        ycm = s["y_mean"][:]
-        has_c = s["has_contacts"][:] > 0
-        st_q = detect_steady(t, Q, "Q")
-        st_y = detect_steady(t, ycm, "y_cm")
-        reached = st_q.reached and st_y.reached
-        t_ss = max(st_q.time_s, st_y.time_s) if reached else float("nan")
-        if window is None:
-            t0 = t_ss if reached else float(t[t.size // 2])
-            t1 = float(t[-1])
-            if reached:
-                window_source = "steady state detected"
-            else:
-                why = "; ".join(f"{st.signal}: {st.reason}" for st in (st_q, st_y) if not st.reached)
-                window_source = f"last half of the run (steady state not detected: {why})"
-        else:
-            t0, t1 = float(window[0]), float(window[1])
-            window_source = "given"
-        eps = 1e-9 * max(1.0, abs(t1))
-        rows = np.nonzero((t >= t0 - eps) & (t <= t1 + eps))[0]
-        if rows.size < 2:
-            raise ResultReadError(
-                f"window [{t0:g}, {t1:g}] s holds {rows.size} particle snapshot(s); at least 2 are needed"
-                f" (snapshots span {t[0]:g} to {t[-1]:g} s)"
-            )
-        tw = t[rows]
-        dt = float(np.median(np.diff(tw)))
-        tau = integrated_correlation_time(Q[rows], dt)
-        blocks = make_blocks(tw, tau)
-        blk = blocks.block_of(tw)
-        nblocks = blocks.count
+    t, Q, ycm, has_c = series.t, series.Q, series.ycm, series.has_c
+    rows, t0, t1, window_source = win.rows, win.t0, win.t1, win.source
+    st_q, st_y, t_ss, reached = win.steady_q, win.steady_y, win.t_ss, win.reached
+    blocks, nblocks, tau, dt, surface = sums.blocks, sums.nblocks, sums.tau, sums.dt, sums.surface
+    y_s = surface.height_m
+    ns_b, nc_b, q_b, acc, gas = sums.ns_b, sums.nc_b, sums.q_b, sums.acc, sums.gas
+    lev_f, lev_c, nlev = sums.lev_f, sums.lev_c, sums.nlev
 
-        # surface from the window's mean packing
-        vol = np.zeros(grid.bins)
-        for _, vals in iter_rows(s["moments"]["vol"], rows):
-            vol += vals.sum(axis=0)
-        surface = find_surface(grid, vol, rows.size, lx, depth, d)
-        y_s = surface.height_m
-
-        ns_b = np.bincount(blk, minlength=nblocks).astype(float)
-        nc_b = np.bincount(blk, weights=has_c[rows].astype(float), minlength=nblocks)
-        q_b = np.bincount(blk, weights=Q[rows], minlength=nblocks)
-
-        eq = sorted(set(binnings if binnings is not None else opts.equal_bins))
-        bins_list = [equal_binning(grid, n) for n in eq]
-        if fine:
-            bins_list.append(fine_binning(grid, y_s + opts.fine_above_diameters * d))
-        acc = {b.name: _BlockSums(b, nblocks) for b in bins_list}
-        fine_b = acc["fine"].b if fine else None
-        nlev = fine_b.stop[-1] + 1 if fine else 0
-        lev_f = np.zeros((nblocks, nlev))
-        lev_c = np.zeros((nblocks, nlev))
-
-        for k, name in enumerate(MOMENTS):
-            for idx, vals in iter_rows(s["moments"][name], rows):
-                bi = blk[np.searchsorted(rows, idx)]
-                for a in acc.values():
-                    np.add.at(a.mom[:, :, k], bi, a.b.aggregate(vals, axis=1))
-        crow = rows[has_c[rows]]
-        if crow.size:
-            for idx, vals in iter_rows(s["contact_mid"], crow):
-                bi = blk[np.searchsorted(rows, idx)]
-                for a in acc.values():
-                    np.add.at(a.mid, bi, a.b.aggregate(vals, axis=1))
-            for ds, target in (("coll_force", "coll_f"), ("coll_count", "coll_c")):
-                for idx, vals in iter_rows(s[ds], crow):
-                    bi = blk[np.searchsorted(rows, idx)]
-                    for a in acc.values():
-                        np.add.at(getattr(a, target), bi, _level_average(a.b, vals))
-                    if fine:
-                        np.add.at(lev_f if target == "coll_f" else lev_c, bi, vals[:, :nlev])
-
-        gas = None
-        if "gas" in h5:
-            g = h5["gas"]
-            gt = g["time_s"][:]
-            gsel = np.nonzero((gt >= t0 - eps) & (gt <= t1 + eps))[0]
-            if gsel.size:
-                gb = blocks.block_of(gt[gsel])
-                block_sums = {}
-                for ds in ("tau_faces", "u_rows"):  # a chunk of gas rows at a time, summed per block
-                    acc_g = np.zeros((nblocks, g[ds].shape[1]))
-                    for idx, vals in iter_rows(g[ds], gsel):
-                        np.add.at(acc_g, gb[np.searchsorted(gsel, idx)], vals)
-                    block_sums[ds] = acc_g
-                gas = {
-                    "y_faces": g["y_faces"][:],
-                    "y_centres": g["y_centres"][:],
-                    "tau_b": block_sums["tau_faces"],
-                    "u_b": block_sums["u_rows"],
-                    "n_b": np.bincount(gb, minlength=nblocks).astype(float),
-                    "times": gsel.size,
-                    "viscosity_source": str(g.attrs.get("viscosity_source", "")),
-                    "alpha_source": str(g.attrs.get("alpha_source", "")),
-                }
-
-    # --------------------------------------------------------------- estimates
     # a single block leaves nothing to resample: NaN weights make every band NaN (reported, not hidden)
     weights = replicate_weights(nblocks, opts.replicates, opts.seed) if nblocks > 1 else np.full((1, nblocks), np.nan)
     point_w = np.ones((1, nblocks))
