@@ -37,6 +37,9 @@ import numpy as np
 from ..rundir import RunDir
 from ..scene import Scene
 
+NEIGHBOUR_SKIN_DIAMETERS = 0.5
+"""Neighbour-list skin of every DEM, in particle diameters (the same lists, the same rebuilds)."""
+
 ProgressCallback = Callable[[int, int], None]
 """Called with (steps done, steps total) while a run advances."""
 

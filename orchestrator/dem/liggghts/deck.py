@@ -16,10 +16,10 @@ from ...placement import FROZEN_TYPE, InitialState
 from ...scene import Scene
 from ...scene.model import HertzContact
 from ...templating import render
+from ..base import NEIGHBOUR_SKIN_DIAMETERS
 
 DECK_FILE = "in.liggghts"
 DATA_FILE = "particles.data"
-NEIGHBOUR_SKIN_DIAMETERS = 0.5
 SLAB_PERIOD_DIAMETERS = 4.0
 """z period of a 2D scene's single layer: beyond the neighbour cutoff (1.5 d), so no ghosts."""
 

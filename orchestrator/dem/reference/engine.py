@@ -24,7 +24,7 @@ from ...output.contacts import ContactFrame
 from ...output.particles import ParticleFrame
 from ...placement import FROZEN_TYPE, MOBILE_TYPE, InitialState, initial_state
 from ...scene import Scene
-from ..liggghts.deck import NEIGHBOUR_SKIN_DIAMETERS
+from ..base import NEIGHBOUR_SKIN_DIAMETERS
 from .forces import contact_kernel, contact_law
 from .neighbours import PairList, build_pairs
 from .walls import scene_walls, wall_candidates
