@@ -148,19 +148,50 @@ def generate_layer(length_x_m: float, depth_z_m: Optional[float], thickness_m: f
                       dep.given_up)
 
 
+MOBILE_SEED_STREAM = 0x0B0E
+"""Second word of the deposited mobile grains' seed sequence (``particles.placement = "deposited"``)."""
+MAX_ATTEMPTS_PER_GRAIN = 50
+
+
+def deposit_grains(base_m: Optional[np.ndarray], count: int, length_x_m: float, depth_z_m: Optional[float],
+                   diameter_m: float, seed: int) -> np.ndarray:
+    """``count`` grains deposited one by one, by the same fall and roll as the layer, onto the
+    grains ``base_m`` (M, 3; None or empty: onto the floor), with no cap: a random packing at
+    rest, every grain held by its contacts. Returns their centres (count, 3)."""
+    dep = _Deposition(length_x_m, depth_z_m, math.inf, diameter_m, seed, stream=MOBILE_SEED_STREAM)
+    for q in (() if base_m is None else np.asarray(base_m, float)):
+        dep._add(q)
+    first = dep.n
+    limit = MAX_ATTEMPTS_PER_GRAIN * count + 1000
+    while dep.n - first < count and dep.attempts < limit:
+        dep.attempts += 1
+        x = dep.rng.uniform(0.0, length_x_m)
+        z = 0.0 if dep.two_d else dep.rng.uniform(0.0, depth_z_m)
+        try:
+            p = dep._settle(np.array([x, math.inf, z]))
+        except _GiveUp:
+            continue
+        if p is not None and dep._clear(p):
+            dep._add(p)
+    if dep.n - first < count:
+        raise RuntimeError(f"deposited {dep.n - first} of {count} grains in {dep.attempts} drops")
+    return dep.positions()[first:]
+
+
 class _GiveUp(Exception):
     """A grain met a configuration the quasi-static rules do not resolve; it is discarded."""
 
 
 class _Deposition:
-    def __init__(self, lx: float, dz: Optional[float], thickness: float, d: float, seed: int):
+    def __init__(self, lx: float, dz: Optional[float], thickness: float, d: float, seed: int,
+                 stream: int = SEED_STREAM):
         self.lx = lx
         self.dz = dz
         self.two_d = dz is None
         self.d = d
         self.r = 0.5 * d
         self.y_cap = thickness - self.r
-        self.rng = np.random.default_rng([int(seed), SEED_STREAM])
+        self.rng = np.random.default_rng([int(seed), stream])
         self.pos = np.zeros((1024, 3))
         self.n = 0
         # grid of the (x, z) plane: cells at least 2 d wide, so the 3 x 3 around a point

@@ -19,6 +19,8 @@ OVERLAP_ERROR = 0.5
 OVERLAP_WARN = 0.1
 CFL_ERROR = 1.0
 CFL_WARN = 0.5
+SMOOTHED_MIN_HEIGHT_D = 0.25
+"""Lowest fluid cell height, in diameters, the smoothed void fraction accepts (a grain spans four rows)."""
 DEEP_BED_DIAMETERS = 6.0
 """A mobile bed deeper than this (in diameters) under k-epsilon air gets a warning: the model's
 wind origin sinks below the bed surface (measured in docs/seed-2010: z0 grows with the depth)."""

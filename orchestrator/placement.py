@@ -2,7 +2,9 @@
 
 ``random`` picks distinct sites of a lattice whose spacing exceeds the diameter and
 jitters each inside its own site, so particles never overlap and fill the region
-uniformly in O(N). ``lattice`` fills sites in order from the bottom.
+uniformly in O(N). ``lattice`` fills sites in order from the bottom. ``deposited``
+drops the grains one by one onto the rough layer or the floor (the layer's fall and
+roll, :func:`orchestrator.bed_layer.deposit_grains`): a random bed at rest.
 
 Frozen grains are atom type 2 (the scene's mobile grains type 1): with ``[bed]
 frozen_below_m`` the scene's own particles starting at or below that height, with ``[bed]
@@ -18,7 +20,7 @@ from typing import Optional
 
 import numpy as np
 
-from .bed_layer import scene_layer
+from .bed_layer import deposit_grains, scene_layer
 from .errors import SceneError
 from .scene import Scene
 
@@ -132,6 +134,8 @@ def _mobile_state(scene: Scene, source: str) -> InitialState:
         _check_inside(scene, pos, source)
         return InitialState(pos, vel, omg)
 
+    if p.placement == "deposited":
+        return _deposited(scene, source)
     (x0, x1), (y0, y1), (z0, z1) = fill_region(scene)
     d = p.diameter_m
     s = SITE_SPACING * d
@@ -180,6 +184,26 @@ def _mobile_state(scene: Scene, source: str) -> InitialState:
     if scene.domain.dimension == "2d":
         vel[:, 2] = 0.0
     return InitialState(pos, vel, np.zeros((n, 3)))
+
+
+def _deposited(scene: Scene, source: str) -> InitialState:
+    """The mobile grains dropped one by one onto the rough layer (or the floor, or the frozen
+    grains' floor) until ``particles.count`` rest there: a random packing at rest."""
+    p = scene.particles
+    dom = scene.domain
+    layer = scene_layer(scene)
+    depth = None if dom.dimension == "2d" else float(scene.depth_m)
+    pos = deposit_grains(None if layer is None else layer.position_m, p.count, float(dom.length_x_m), depth,
+                         float(p.diameter_m), int(p.seed))
+    top = float(pos[:, 1].max()) + p.radius_m
+    if top > dom.height_y_m:
+        raise SceneError(source, [
+            f"particles.count = {p.count} deposited reach y = {top:.4g} m, above domain.height_y_m = {dom.height_y_m}"
+        ])
+    vel = np.tile(np.asarray(p.initial_velocity_m_s, dtype=float), (p.count, 1))
+    if dom.dimension == "2d":
+        vel[:, 2] = 0.0
+    return InitialState(pos, vel, np.zeros((p.count, 3)))
 
 
 def _check_inside(scene: Scene, pos: np.ndarray, source: str) -> None:

@@ -23,6 +23,7 @@ from .limits import (
     OVERLAP_WARN,
     RAYLEIGH_ERROR_FRACTION,
     RAYLEIGH_WARN_FRACTION,
+    SMOOTHED_MIN_HEIGHT_D,
     Finding,
 )
 from .placement import initial_state
@@ -181,9 +182,36 @@ def _fluid(scene: Scene) -> list[Finding]:
                 f"particle response time {tau_p:.3g} s is below the fluid step {dt_f:.3g} s:"
                 " the drag is held fixed over a step longer than the particle relaxes",
             ))
+    smoothed = scene.coupling is not None and scene.coupling.void_fraction == "smoothed"
+    if smoothed:
+        found += _smoothed_cells(mesh, d)
+        return found
     msg = f"smallest fluid cell {dx_min:.3g} m against particle diameter {d:.3g} m"
     if dx_min < d:
-        found.append(Finding("error", "cell-size", msg + f": void fraction undefined; suggested cells >= {3 * d:.3g} m"))
+        found.append(Finding("error", "cell-size", msg + f": void fraction undefined; suggested cells >= {3 * d:.3g} m"
+                             " (or coupling.void_fraction = \"smoothed\" for cells finer than a grain in y)"))
     elif dx_min < 3 * d:
         found.append(Finding("warning", "cell-size", msg + f": void fraction noisy; suggested cells >= {3 * d:.3g} m"))
+    return found
+
+
+def _smoothed_cells(mesh, d: float) -> list[Finding]:
+    """Cell sizes for the smoothed void fraction: each grain's volume is shared exactly among the
+    cells its sphere cuts, so a row may be finer than a grain (down to SMOOTHED_MIN_HEIGHT_D d)
+    as long as every cell is wide enough across the flow to average over several grains."""
+    found = []
+    dy_min = float(np.diff(mesh.y_edges).min())
+    widths = [float(np.diff(mesh.x_edges).min())]
+    if mesh.nz > 1:
+        widths.append(float(np.diff(mesh.z_edges).min()))
+    width = min(widths)
+    if dy_min < SMOOTHED_MIN_HEIGHT_D * d:
+        found.append(Finding("error", "cell-size",
+                             f"smallest fluid cell height {dy_min:.3g} m is below {SMOOTHED_MIN_HEIGHT_D:g} d"
+                             f" ({SMOOTHED_MIN_HEIGHT_D * d:.3g} m) for particle diameter {d:.3g} m; the smoothed"
+                             f" void fraction allows cells >= {SMOOTHED_MIN_HEIGHT_D * d:.3g} m high"))
+    if width < 3 * d:
+        found.append(Finding("warning", "cell-size",
+                             f"narrowest fluid cell {width:.3g} m against particle diameter {d:.3g} m: a cell finer"
+                             f" than a grain in y needs >= {3 * d:.3g} m across the flow to average over grains"))
     return found

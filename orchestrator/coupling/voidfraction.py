@@ -8,6 +8,8 @@ diameter deep, as in the seed) and dx dy dz in 3D. Two models:
   the fraction in each cell the product of the exact sphere-slab fractions along x and
   along y (and z in 3D). The fractions sum to one, so the solid volume is conserved
   exactly; the product form is exact for cells that cut the sphere in one direction only.
+  Cells may be finer than the grain (a sphere then spans several rows): near a bed this
+  resolves the solid fraction, and the wind, at the grain scale.
 
 alpha_f = 1 - solid volume / cell volume, then bounded to [alpha_min, 1]; the number of
 cells that needed the bound is returned so callers can report it.
@@ -76,12 +78,14 @@ def void_fraction(mesh, position_m, radius_m: float, model: str = "centre", alph
 
 
 def _axis_weights(edges, coords, r, periodic_length=None):
-    """(N, 3) neighbour cell offsets -1..+1 around each centre's cell and their slab fractions."""
+    """(N, 2m+1) the cells at offsets -m..+m around each centre's cell and their slab fractions,
+    m = ceil(r / smallest cell): every cell the sphere can reach along this axis."""
     n_cells = len(edges) - 1
     if periodic_length is not None:
         coords = np.mod(coords, periodic_length)
     idx = np.clip(np.searchsorted(edges, coords, side="right") - 1, 0, n_cells - 1)
-    offsets = np.array([-1, 0, 1])
+    m = max(1, int(np.ceil(r / float(np.diff(edges).min()) - 1e-9)))
+    offsets = np.arange(-m, m + 1)
     nb = idx[:, None] + offsets[None, :]
     if periodic_length is not None:
         shift = np.where(nb < 0, periodic_length, np.where(nb >= n_cells, -periodic_length, 0.0))
@@ -100,12 +104,6 @@ def _axis_weights(edges, coords, r, periodic_length=None):
 
 
 def _smoothed(mesh, pos, r, vp):
-    min_dx = min(np.diff(mesh.x_edges).min(), np.diff(mesh.y_edges).min())
-    if 2 * r > min_dx:
-        raise ValueError(
-            f"smoothed void fraction needs cells at least one particle diameter wide: d = {2 * r:g} m,"
-            f" smallest cell {min_dx:g} m"
-        )
     ix, wx = _axis_weights(mesh.x_edges, pos[:, 0], r, periodic_length=mesh.x_edges[-1])
     iy, wy = _axis_weights(mesh.y_edges, pos[:, 1], r)
     solid = np.zeros(mesh.n_cells)

@@ -36,7 +36,7 @@ from .closure import (
     log_law_kappa,
 )
 from .initial import scene_start
-from .mesh import block_mesh
+from .mesh import block_mesh, grading_sections
 
 Mode = Literal["coupled", "standalone"]
 FieldValue = Union[float, tuple, list, np.ndarray]
@@ -233,6 +233,8 @@ def case_context(scene: Scene, options: CaseOptions) -> dict:
             "cells_y": bm.ny,
             "cells_z": bm.nz,
             "grading_y": num(gas.mesh.grading_y),
+            "y_sections": [tuple(num(v) for v in s) for s in grading_sections(dom.height_y_m, gas.mesh)]
+            if gas.mesh.bed_zone_m is not None else None,
         },
         "patches": _patches(scene),
         "gas": gas,

@@ -2,7 +2,9 @@
 
 One hex block, cells numbered x fastest, then y, then z (blockMesh's order); y
 graded with simpleGrading: expansion ratio R = top cell / bottom cell, so the
-cell heights grow geometrically by R**(1/(n-1)) from the bed up.
+cell heights grow geometrically by R**(1/(n-1)) from the bed up. With a bed zone
+(``gas.mesh.bed_zone_m``, ``bed_zone_cells``) the block has two grading sections in y:
+uniform rows from the floor to the zone's top, then the graded rows above it.
 """
 
 from __future__ import annotations
@@ -71,6 +73,25 @@ class BlockMesh:
         return v.mean(axis=(0, 2))
 
 
+def y_edges(height_m: float, mesh) -> np.ndarray:
+    """Face heights of a scene's ``gas.mesh`` over [0, height_m]: the bed zone's uniform rows
+    (if any), then ``cells_y`` rows graded by ``grading_y``."""
+    if mesh.bed_zone_m is None:
+        return graded_edges(height_m, mesh.cells_y, mesh.grading_y)
+    zone = np.linspace(0.0, mesh.bed_zone_m, mesh.bed_zone_cells + 1)
+    above = mesh.bed_zone_m + graded_edges(height_m - mesh.bed_zone_m, mesh.cells_y, mesh.grading_y)
+    above[-1] = height_m
+    return np.concatenate([zone, above[1:]])
+
+
+def grading_sections(height_m: float, mesh) -> list[tuple[float, float, float]]:
+    """blockMesh's multi-section y grading of a bed-zone mesh: (fraction of the height,
+    fraction of the rows, expansion ratio) of the zone and of the graded rows above it."""
+    rows = mesh.rows
+    zone = mesh.bed_zone_m / height_m
+    return [(zone, mesh.bed_zone_cells / rows, 1.0), (1.0 - zone, mesh.cells_y / rows, mesh.grading_y)]
+
+
 def block_mesh(scene: Scene) -> BlockMesh:
     if scene.gas is None:
         raise ValueError(f"scene {scene.name} has no [gas] section")
@@ -79,9 +100,9 @@ def block_mesh(scene: Scene) -> BlockMesh:
     nz = 1 if dom.dimension == "2d" else m.cells_z
     return BlockMesh(
         nx=m.cells_x,
-        ny=m.cells_y,
+        ny=m.rows,
         nz=nz,
         x_edges=np.linspace(0.0, dom.length_x_m, m.cells_x + 1),
-        y_edges=graded_edges(dom.height_y_m, m.cells_y, m.grading_y),
+        y_edges=y_edges(dom.height_y_m, m),
         z_edges=np.linspace(0.0, scene.depth_m, nz + 1),
     )

@@ -69,7 +69,11 @@ class Particles(_Frozen):
     count: Annotated[int, Field(ge=1, le=10_000_000)]
     diameter_m: Annotated[float, Field(gt=0, lt=1.0)]
     density_kg_m3: Annotated[float, Field(gt=0, le=30_000)]
-    placement: Literal["random", "lattice", "explicit"] = "random"
+    placement: Literal["random", "lattice", "deposited", "explicit"] = Field(
+        "random", description="random: jittered sites of the fill region; lattice: sites in order from the"
+        " bottom; deposited: a packing at rest, grains dropped one by one onto the floor or the rough layer"
+        " (periodic x and z); explicit: [[particles.explicit]]"
+    )
     fill_y_min_m: Optional[NonNegative] = Field(None, description="lowest centre height of the fill region")
     fill_y_max_m: Optional[Positive] = Field(None, description="highest centre height of the fill region")
     seed: Annotated[int, Field(ge=0)] = 12345
@@ -90,6 +94,11 @@ class Particles(_Frozen):
                 f"[[particles.explicit]] entries are only allowed with placement = 'explicit'"
                 f" (placement = '{self.placement}')"
             )
+        if self.placement == "deposited":
+            for name in ("fill_y_min_m", "fill_y_max_m"):
+                if getattr(self, name) is not None:
+                    raise ValueError(f"particles.{name} = {getattr(self, name)} is not used by placement ="
+                                     " 'deposited' (the grains pile up from the floor or the rough layer): remove it")
         if (
             self.fill_y_min_m is not None
             and self.fill_y_max_m is not None
@@ -214,8 +223,30 @@ class GasMesh(_Frozen):
     cells_y: Annotated[int, Field(ge=1, le=100_000)]
     cells_z: Annotated[int, Field(ge=1, le=100_000)] = Field(1, description="3D only; 2D has one cell of depth d_p")
     grading_y: Annotated[float, Field(gt=0, le=1000)] = Field(
-        1.0, description="top cell height / bottom cell height (>1 refines toward the bed)"
+        1.0, description="top cell height / bottom cell height (>1 refines toward the bed); with a bed"
+        " zone: of the cells above it"
     )
+    bed_zone_m: Optional[Positive] = Field(
+        None, description="height of a zone of uniform cells from the floor up (the bed and the air just"
+        " above it, resolved at the grain scale); cells_y graded cells fill the rest"
+    )
+    bed_zone_cells: Optional[Annotated[int, Field(ge=1, le=100_000)]] = Field(
+        None, description="rows of uniform cells in the bed zone (bed_zone_m / bed_zone_cells high each)"
+    )
+
+    @model_validator(mode="after")
+    def _check_zone(self) -> "GasMesh":
+        if (self.bed_zone_m is None) != (self.bed_zone_cells is None):
+            raise ValueError(
+                "give both or neither of bed_zone_m and bed_zone_cells"
+                f" (got bed_zone_m = {self.bed_zone_m}, bed_zone_cells = {self.bed_zone_cells})"
+            )
+        return self
+
+    @property
+    def rows(self) -> int:
+        """Cell rows in y: the bed zone's and the graded ones above it."""
+        return self.cells_y + (self.bed_zone_cells or 0)
 
 
 class Gas(_Frozen):
@@ -349,6 +380,11 @@ class Scene(_Frozen):
             )
         if self.bed is not None and self.bed.rough_layer_m is not None:
             self._check_rough_layer()
+        if self.gas is not None and self.gas.mesh.bed_zone_m is not None and self.gas.mesh.bed_zone_m >= dom.height_y_m:
+            raise ValueError(
+                f"gas.mesh.bed_zone_m = {self.gas.mesh.bed_zone_m} must be below domain.height_y_m = {dom.height_y_m}"
+                " (the graded cells fill the rest)"
+            )
         if self.coupling is not None and self.gas is None:
             raise ValueError("[coupling] needs a [gas] section: there is no gas to couple to")
         if self.coupling is not None:
@@ -360,7 +396,12 @@ class Scene(_Frozen):
                     f" x time.dem_dt_s ({self.time.dem_dt_s}) = "
                     f"{self.coupling.dem_steps_per_fluid_step * self.time.dem_dt_s:g}"
                 )
-        if self.walls.top and self.particles.placement != "explicit":
+        if p.placement == "deposited" and (not dom.periodic_x or (dom.dimension == "3d" and dom.z_boundary != "periodic")):
+            raise ValueError(
+                "particles.placement = 'deposited' needs a periodic domain across the flow: domain.periodic_x = true"
+                f" (got {dom.periodic_x}) and, in 3D, domain.z_boundary = 'periodic' (got {dom.z_boundary!r})"
+            )
+        if self.walls.top and self.particles.placement not in ("explicit", "deposited"):
             top = p.fill_y_max_m if p.fill_y_max_m is not None else dom.height_y_m - p.radius_m
             if top > dom.height_y_m - p.radius_m:
                 raise ValueError(

@@ -1,0 +1,178 @@
+"""A mobile bed deposited by a fall (``particles.placement = "deposited"``) and the gas mesh
+that resolves it at the grain scale (``gas.mesh.bed_zone_m``, the smoothed void fraction in
+cells finer than a grain)."""
+
+from __future__ import annotations
+
+import copy
+import math
+import re
+
+import numpy as np
+import pytest
+
+from orchestrator.coupling.voidfraction import void_fraction
+from orchestrator.errors import SceneError
+from orchestrator.gas.case import render_case
+from orchestrator.gas.mesh import BlockMesh, block_mesh
+from orchestrator.placement import initial_state
+from orchestrator.preflight import preflight
+from orchestrator.scene import scene_from_dict
+
+from .test_rough_bed import _periodic_distances, _supported
+
+D = 3.3e-4
+R = D / 2
+
+BED = {
+    "name": "deposited-bed",
+    "domain": {"dimension": "2d", "length_x_m": 0.01, "height_y_m": 0.05, "periodic_x": True},
+    "particles": {"count": 150, "diameter_m": D, "density_kg_m3": 2650.0, "placement": "deposited", "seed": 11},
+    "contact": {"law": "hertz", "youngs_modulus_pa": 5e7, "poisson_ratio": 0.3, "restitution": 0.9,
+                "friction": 0.5},
+    "gravity": {"acceleration_m_s2": 9.81},
+    "walls": {"bottom": True, "top": True},
+    "bed": {"rough_layer_m": 0.001},
+    "time": {"dem_dt_s": 2e-6, "duration_s": 0.01},
+    "output": {"particles_interval_s": 0.01},
+    "gas": {"friction_velocity_m_s": 0.3,
+            "mesh": {"cells_x": 2, "cells_y": 20, "grading_y": 20.0, "bed_zone_m": 0.004, "bed_zone_cells": 24}},
+    "coupling": {"fluid_dt_s": 1e-4, "dem_steps_per_fluid_step": 50, "void_fraction": "smoothed",
+                 "velocity_interpolation": "linear"},
+}
+
+
+def _scene(**changes):
+    data = copy.deepcopy(BED)
+    for path, value in changes.items():
+        *parents, leaf = path.split("__")
+        node = data
+        for key in parents:
+            node = node.setdefault(key, {})
+        if value is None:
+            node.pop(leaf, None)
+        else:
+            node[leaf] = value
+    return scene_from_dict(data)
+
+
+# ------------------------------------------------------------------ the deposited bed
+@pytest.mark.parametrize("dimension", ["2d", "3d"])
+def test_deposited_grains_rest_on_the_layer_without_overlap(dimension):
+    changes = {} if dimension == "2d" else {"domain__dimension": "3d", "domain__depth_z_m": 4 * D,
+                                           "domain__length_x_m": 0.004, "particles__count": 120}
+    s = _scene(**changes)
+    st = initial_state(s)
+    lz = None if dimension == "2d" else s.depth_m
+    pos = st.position_m
+    mobile = ~st.frozen
+    assert mobile.sum() == s.particles.count
+    _, _, dist, _ = _periodic_distances(pos, s.domain.length_x_m, lz)
+    assert dist.min() >= D * (1 - 1e-9), f"closest pair {dist.min() / D:.12f} d"
+    # every grain is held: on the floor or by contacts whose forces balance its weight
+    assert _supported(pos, s.domain.length_x_m, lz)[mobile].all()
+    assert (st.velocity_m_s[mobile] == 0).all()
+    # a pile from the layer up: the mobile grains' mean height is above the layer
+    assert pos[mobile, 1].mean() > s.bed.rough_layer_m
+
+
+def test_deposited_bed_is_random_and_seeded():
+    a = initial_state(_scene()).position_m
+    b = initial_state(_scene()).position_m
+    c = initial_state(_scene(particles__seed=12)).position_m
+    np.testing.assert_array_equal(a, b)
+    assert not np.allclose(a[:150], c[:150])
+    # the surface is rough at the grain scale: the top grains' heights spread over a fraction of d
+    x, y = a[:150, 0], a[:150, 1]
+    tops = [y[(x >= lo) & (x < lo + 2 * D)].max() for lo in np.arange(0, 0.01 - 2 * D, 2 * D)]
+    assert np.std(tops) > 0.1 * D
+
+
+def test_deposited_on_the_floor_without_a_layer():
+    s = _scene(bed=None)
+    pos = initial_state(s).position_m
+    assert pos[:, 1].min() == pytest.approx(R, abs=1e-12)
+
+
+@pytest.mark.parametrize("changes, words", [
+    ({"particles__fill_y_max_m": 0.004}, ["particles.fill_y_max_m", "deposited"]),
+    ({"domain__periodic_x": False, "bed": None}, ["deposited", "periodic_x"]),
+    ({"domain__dimension": "3d", "domain__depth_z_m": 4 * D, "domain__z_boundary": "walls", "bed": None},
+     ["deposited", "z_boundary"]),
+])
+def test_deposited_refuses_what_it_cannot_build(changes, words):
+    with pytest.raises(SceneError) as err:
+        _scene(**changes)
+    for w in words:
+        assert w in str(err.value)
+
+
+# ------------------------------------------------------------------ the bed zone of the mesh
+def test_bed_zone_rows_are_uniform_and_continue_graded():
+    s = _scene()
+    bm = block_mesh(s)
+    m = s.gas.mesh
+    assert bm.ny == m.bed_zone_cells + m.cells_y
+    dy = np.diff(bm.y_edges)
+    np.testing.assert_allclose(dy[: m.bed_zone_cells], m.bed_zone_m / m.bed_zone_cells, rtol=1e-12)
+    above = dy[m.bed_zone_cells:]
+    assert above[-1] / above[0] == pytest.approx(m.grading_y)
+    assert bm.y_edges[-1] == pytest.approx(s.domain.height_y_m)
+    text = render_case(s)["system/blockMeshDict"]
+    sections = re.search(r"simpleGrading \(1 \((.*)\) 1\)", text).group(1)
+    got = [tuple(float(v) for v in sec.split()) for sec in re.findall(r"\(([^()]*)\)", sections)]
+    assert got == [pytest.approx((0.08, 24 / 44, 1.0)), pytest.approx((0.92, 20 / 44, 20.0))]
+
+
+def test_bed_zone_mesh_from_blockmesh_matches_the_model(tmp_path):
+    """blockMesh builds the two grading sections exactly as the Python model places them."""
+    from orchestrator.gas.profile import OpenFOAMProfile
+    from orchestrator.gas.solver import GasSolver
+
+    s = _scene()
+    g = GasSolver(s, OpenFOAMProfile.detect())
+    g.write_input(tmp_path)
+    text = (tmp_path / "gas" / "constant" / "polyMesh" / "points").read_text()
+    body = text[text.index("(", text.index("\n(") - 10):]
+    pts = np.array([[float(v) for v in m.split()] for m in re.findall(r"\(([-\d.e+ ]+)\)", body)])
+    ys = np.unique(np.round(pts[:, 1], 12))
+    np.testing.assert_allclose(ys, block_mesh(s).y_edges, rtol=0, atol=1e-11)
+
+
+def test_bed_zone_needs_both_fields_and_room():
+    with pytest.raises(SceneError, match="bed_zone_cells"):
+        _scene(gas__mesh__bed_zone_cells=None)
+    with pytest.raises(SceneError, match="gas.mesh.bed_zone_m"):
+        _scene(gas__mesh__bed_zone_m=0.06)
+
+
+# ------------------------------------------------------------------ void fraction in fine cells
+def test_smoothed_void_fraction_in_rows_finer_than_a_grain():
+    """Rows d/4 high: each sphere's volume is shared over the rows it cuts, exactly (closed form
+    of the sphere-slab volume), and the total is conserved."""
+    h = D / 4
+    mesh = BlockMesh(1, 40, 1, np.array([0.0, 0.01]), np.arange(41) * h, np.array([0.0, D]))
+    y0 = 17.3 * h
+    vf = void_fraction(mesh, np.array([[0.005, y0, 0.0]]), R, "smoothed", alpha_min=0.0)
+    vp = 4 / 3 * math.pi * R**3
+    assert vf.solid_volume.sum() == pytest.approx(vp, rel=1e-12)
+
+    def below(s):  # sphere volume below a plane s from its centre
+        s = np.clip(s, -R, R)
+        return math.pi * (R**2 * (s + R) - (s**3 + R**3) / 3)
+
+    edges = mesh.y_edges
+    exact = np.array([below(edges[j + 1] - y0) - below(edges[j] - y0) for j in range(40)])
+    np.testing.assert_allclose(vf.solid_volume, exact, rtol=1e-10, atol=1e-25)
+    assert np.count_nonzero(vf.solid_volume) == 5  # d spans 4 rows: cut into 5 pieces here
+
+
+def test_preflight_accepts_fine_rows_only_with_the_smoothed_void_fraction():
+    fine = _scene()
+    assert not [f for f in preflight(fine) if f.code == "cell-size" and f.level == "error"]
+    centre = _scene(coupling__void_fraction="centre")
+    errors = [f for f in preflight(centre) if f.code == "cell-size" and f.level == "error"]
+    assert errors and "smoothed" in errors[0].message
+    too_fine = _scene(gas__mesh__bed_zone_cells=80)  # 0.05 mm rows = 0.15 d
+    msgs = [f.message for f in preflight(too_fine) if f.code == "cell-size" and f.level == "error"]
+    assert msgs and "0.25 d" in msgs[0]
