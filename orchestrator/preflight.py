@@ -205,7 +205,7 @@ def _smoothed_cells(mesh, d: float) -> list[Finding]:
     if mesh.nz > 1:
         widths.append(float(np.diff(mesh.z_edges).min()))
     width = min(widths)
-    if dy_min < SMOOTHED_MIN_HEIGHT_D * d:
+    if dy_min < SMOOTHED_MIN_HEIGHT_D * d * (1.0 - 1e-9):
         found.append(Finding("error", "cell-size",
                              f"smallest fluid cell height {dy_min:.3g} m is below {SMOOTHED_MIN_HEIGHT_D:g} d"
                              f" ({SMOOTHED_MIN_HEIGHT_D * d:.3g} m) for particle diameter {d:.3g} m; the smoothed"

@@ -22,6 +22,11 @@ applied in ``ORDER``. A sweep point is the reference scene with ONE knob moved
                               "mixing-length", "laminar"); "mixing-length/<form>" also sets
                               gas.mixing_length ("air-velocity" or "solid-fraction"), plain
                               "mixing-length" keeps the scene's form
+    friction_velocity_m_s     gas.friction_velocity_m_s = value: the forcing (the wind sweep); a
+                              top_shear_stress_pa of the base scene is replaced
+    bed_cell_diameters        height of the bed zone's uniform rows in particle diameters:
+                              gas.mesh.bed_zone_cells = round(bed_zone_m / (value d)) (the base
+                              scene needs a bed zone; the rows above it are kept)
     dimension                 "2d", or "3d": a thin periodic slab slab_depth_diameters deep,
                               one gas cell deep, the particle count scaled by depth / d (same bed depth)
 """
@@ -165,6 +170,20 @@ def _turbulence(scene: Scene, value: str, opts: dict) -> Scene:
     return derive(scene, {"gas": {"turbulence": closure, **({"mixing_length": form} if form else {})}})
 
 
+def _friction_velocity(scene: Scene, value: float, opts: dict) -> Scene:
+    _need(scene, "gas", "friction_velocity_m_s")
+    return derive(scene, {"gas": {"friction_velocity_m_s": value, "top_shear_stress_pa": None}})
+
+
+def _bed_cell(scene: Scene, value: float, opts: dict) -> Scene:
+    _need(scene, "gas", "bed_cell_diameters")
+    zone = scene.gas.mesh.bed_zone_m
+    if zone is None:
+        raise KnobError(f"knob bed_cell_diameters needs gas.mesh.bed_zone_m in the base scene {scene.name!r}")
+    rows = max(1, round(zone / (value * scene.particles.diameter_m)))
+    return derive(scene, {"gas": {"mesh": {"bed_zone_cells": rows}}})
+
+
 def _dimension(scene: Scene, value: str, opts: dict) -> Scene:
     d = scene.particles.diameter_m
     old_depth = scene.depth_m
@@ -225,6 +244,9 @@ KNOBS: dict[str, Knob] = {k.name: k for k in (
     Knob("drag_law", "the drag law", _one_of(DRAG_LAWS), _drag_law),
     Knob("turbulence", "the gas closure (mixing-length/<form>: with the form of the length)",
          _one_of(TURBULENCE_VALUES), _turbulence),
+    Knob("friction_velocity_m_s", "the wind's friction velocity u* (m/s)", _positive_float(), _friction_velocity),
+    Knob("bed_cell_diameters", "height of the bed zone's rows in particle diameters", _positive_float(),
+         _bed_cell),
     Knob("dimension", "2D, or a thin periodic 3D slab", _one_of(DIMENSIONS), _dimension),
     Knob("window_s", "statistics window length (re-analyses the reference run)", _positive_float(), _window,
          needs_run=False),
