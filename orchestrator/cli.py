@@ -159,6 +159,19 @@ def study(
 
 
 @app.command()
+def validate(
+    sweep: list[Path] = typer.Option([], "--sweep", help="a wind-sweep study directory (repeat for 2D and 3D)"),
+    onset: list[Path] = typer.Option([], "--onset", help="an onset study directory (repeat, one per grid)"),
+    grid: Optional[Path] = typer.Option(None, "--grid", help="the grid study directory"),
+    out: Path = typer.Option(Path("docs/validation"), "--out", help="directory for the figures and validation.md"),
+) -> None:
+    """Compare wind sweeps with wind-tunnel data and flux laws: figures, CSVs and validation.md."""
+    from .validation.cli import main as validate_main
+
+    raise typer.Exit(validate_main(sweep, onset, grid, out))
+
+
+@app.command()
 def bench(
     what: str = typer.Argument("dem", help="dem: reference vs LIGGGHTS per particle-step;"
                                " coupling: coupled run vs DEM alone and gas alone;"

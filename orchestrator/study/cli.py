@@ -48,7 +48,7 @@ def main(study_file: Path, out: Optional[Path] = None, jobs: Optional[int] = Non
     except SandstormError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return exc.exit_code
-    out_dir = Path(out) if out is not None else Path("runs") / f"study-{study.name}"
+    out_dir = (Path(out) if out is not None else Path("runs") / f"study-{study.name}").resolve()
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
         if Path(study_file).resolve() != (out_dir / "study.toml").resolve():

@@ -1,0 +1,126 @@
+"""Published sand-transport data and flux laws the wind sweep is compared with (PHYSICS.md section 9).
+
+Every law gives the saturated mass flux Q (kg per metre of width per second) of a 3D bed for a
+friction velocity u* (m/s), air density rho_a and gravity g; thresholds in m/s:
+
+    Bagnold (1941)           Q = 1.5 sqrt(d / D) rho_a/g u*^3,            D = 0.25 mm
+    Kawamura (1951)          Q = 2.78 rho_a/g (u* - u_t)(u* + u_t)^2
+    Lettau & Lettau (1978)   Q = 6.7 rho_a/g u*^2 (u* - u_t)
+    Duran-Kok (2011, 2012)   Q = 5 rho_a/g u_t (u*^2 - u_t^2)
+    Creyssels et al. (2009)  Q = 0.188 (u*^2 - 0.204^2)  (measured, d = 242 um)
+
+with u_t the impact threshold (u*_it ~ 0.22 m/s for 0.33 mm sand, Bagnold A = 0.08; the fluid
+threshold is u*_ft ~ 0.27 m/s, A = 0.1). Bagnold's law is his original cubic form: it agrees with
+Duran-Kok within 15 % over u* = 0.4-0.6 m/s for 0.33 mm, as PHYSICS.md states; the variant
+1.5 rho_a/g (u* - u_t)^3 that PHYSICS.md writes beside it is ten times smaller there and agrees
+with none of the others, so it is not used.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+BAGNOLD_D_REF_M = 2.5e-4
+BAGNOLD_A_IMPACT = 0.08
+BAGNOLD_A_FLUID = 0.1
+CREYSSELS_DIAMETER_M = 2.42e-4
+CREYSSELS_A_KG_S_M3 = 0.188
+CREYSSELS_U_T_M_S = 0.204
+CREYSSELS_DECAY_HEIGHT_M = 0.01
+"""Creyssels et al. 2009: the concentration decays exponentially with height over ~1 cm, whatever u*."""
+DECAY_HEIGHT_SPREAD_TARGET = 0.30
+"""Target: the decay height changes by less than 30 % over the sweep."""
+FACTOR_TARGET = 2.0
+"""Target: the 3D slab's Q within a factor 2 of the Bagnold / Duran-Kok band."""
+TARGET_U_STAR_RANGE_M_S = (0.4, 0.7)
+
+
+def threshold_u_star(a: float, diameter_m: float, density_kg_m3: float, air_density_kg_m3: float,
+                     g_m_s2: float) -> float:
+    """Bagnold's threshold u*_t = A sqrt((rho_p - rho_a) / rho_a g d)."""
+    return a * math.sqrt((density_kg_m3 - air_density_kg_m3) / air_density_kg_m3 * g_m_s2 * diameter_m)
+
+
+@dataclass(frozen=True)
+class Sand:
+    """What the laws need to know of the sand and the air."""
+
+    diameter_m: float
+    density_kg_m3: float
+    air_density_kg_m3: float
+    g_m_s2: float = 9.81
+
+    @property
+    def impact_threshold_m_s(self) -> float:
+        return threshold_u_star(BAGNOLD_A_IMPACT, self.diameter_m, self.density_kg_m3, self.air_density_kg_m3,
+                                self.g_m_s2)
+
+    @property
+    def fluid_threshold_m_s(self) -> float:
+        return threshold_u_star(BAGNOLD_A_FLUID, self.diameter_m, self.density_kg_m3, self.air_density_kg_m3,
+                                self.g_m_s2)
+
+    @property
+    def rho_over_g(self) -> float:
+        return self.air_density_kg_m3 / self.g_m_s2
+
+
+@dataclass(frozen=True)
+class FluxLaw:
+    name: str
+    source: str
+    flux: Callable[[np.ndarray, Sand], np.ndarray]  # Q (kg/m/s) at u* (m/s)
+
+    def __call__(self, u_star_m_s, sand: Sand) -> np.ndarray:
+        return np.maximum(self.flux(np.asarray(u_star_m_s, float), sand), 0.0)
+
+
+def _bagnold(u, s: Sand):
+    return 1.5 * math.sqrt(s.diameter_m / BAGNOLD_D_REF_M) * s.rho_over_g * u**3
+
+
+def _kawamura(u, s: Sand):
+    ut = s.impact_threshold_m_s
+    return 2.78 * s.rho_over_g * (u - ut) * (u + ut) ** 2
+
+
+def _lettau(u, s: Sand):
+    ut = s.impact_threshold_m_s
+    return 6.7 * s.rho_over_g * u**2 * (u - ut)
+
+
+def _duran_kok(u, s: Sand):
+    ut = s.impact_threshold_m_s
+    return 5.0 * s.rho_over_g * ut * (u**2 - ut**2)
+
+
+def _creyssels(u, s: Sand):
+    return CREYSSELS_A_KG_S_M3 * (u**2 - CREYSSELS_U_T_M_S**2)
+
+
+LAWS = (
+    FluxLaw("Bagnold", "Bagnold 1941, C = 1.5, D = 0.25 mm", _bagnold),
+    FluxLaw("Kawamura", "Kawamura 1951, C = 2.78", _kawamura),
+    FluxLaw("Lettau", "Lettau & Lettau 1978, C = 6.7", _lettau),
+    FluxLaw("Duran-Kok", "Duran et al. 2011, Kok et al. 2012, C = 5", _duran_kok),
+    FluxLaw("Creyssels", "Creyssels et al. 2009, wind tunnel, d = 242 um", _creyssels),
+)
+BAND_LAWS = ("Bagnold", "Duran-Kok")
+"""The band the 3D slab's Q is held to (the two agree within 15 % for 0.33 mm sand)."""
+
+
+def law(name: str) -> FluxLaw:
+    for item in LAWS:
+        if item.name == name:
+            return item
+    raise KeyError(f"no flux law {name!r}; known: {', '.join(x.name for x in LAWS)}")
+
+
+def band(u_star_m_s, sand: Sand) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper edge of the Bagnold / Duran-Kok band at each u*."""
+    values = np.array([law(n)(u_star_m_s, sand) for n in BAND_LAWS])
+    return values.min(axis=0), values.max(axis=0)
