@@ -12,7 +12,7 @@ gives d/15-d/10) and the origin within about one diameter of the crest.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -105,12 +105,21 @@ def wind_over_bed(scene: Scene, run_dir: Path, *, from_fraction: float = 0.5) ->
     d = scene.particles.diameter_m
     kappa = log_law_kappa(scene.gas.turbulence) or 0.41
     upper = UPPER_FRACTION * scene.domain.height_y_m
-    fit = fit_log_law(mesh.y_centres, u, crest, LOWER_D * d, upper, DEPTH_D * d, kappa=kappa)
+    fit = _free_fit(mesh.y_centres, u, crest, d, upper, kappa)
     known = fit_log_law_known_u_star(mesh.y_centres, u, crest + LOWER_D * d, upper,
                                      (crest - DEPTH_D * d, crest + ABOVE_D * d), u_star=scene.gas.u_star_m_s,
                                      kappa=kappa)
     return BedWind(fit, known, crest, reference, (chosen[0][0], chosen[-1][0]), len(chosen), d,
                    scene.gas.u_star_m_s, scene.gas.turbulence)
+
+
+def _free_fit(y: np.ndarray, u: np.ndarray, crest: float, d: float, upper: float, kappa: float) -> LogLawFit:
+    """u*, z0 and the origin free, the origin scanned from ABOVE_D d above the crest to DEPTH_D d
+    below it: the surface of a bed of mobile grains is known to a bin (a diameter), and an origin
+    held below its true height biases u* up (by 25 % over a deposited bed at rest)."""
+    lifted = crest + ABOVE_D * d
+    fit = fit_log_law(y, u, lifted, LOWER_D * d - ABOVE_D * d, upper, (DEPTH_D + ABOVE_D) * d, kappa=kappa)
+    return replace(fit, origin_depth_m=fit.origin_depth_m - ABOVE_D * d)
 
 
 def _reference_height(scene: Scene, run_dir: Path) -> tuple[float, str]:
