@@ -176,3 +176,46 @@ def test_preflight_accepts_fine_rows_only_with_the_smoothed_void_fraction():
     too_fine = _scene(gas__mesh__bed_zone_cells=80)  # 0.05 mm rows = 0.15 d
     msgs = [f.message for f in preflight(too_fine) if f.code == "cell-size" and f.level == "error"]
     assert msgs and "0.25 d" in msgs[0]
+
+
+# ------------------------------------------------------------------ the drag shared like the volume
+def _feed(scene, shared: bool):
+    from orchestrator.coupling.momentum import particle_force, momentum_imbalance, prepare_exchange
+    from orchestrator.study.knobs import derive
+
+    s = derive(scene, {"coupling": {"drag_cells": "shared" if shared else "centre"}})
+    mesh = block_mesh(s)
+    vols = mesh.volumes()
+    st = initial_state(s)
+    rng = np.random.default_rng(5)
+    x = st.position_m
+    v = rng.normal(scale=0.05, size=x.shape)
+    v[:, 2] = 0
+    u = np.zeros((mesh.n_cells, 3))
+    u[:, 0] = 3.0 * np.clip(mesh.centres()[:, 1] - 0.003, 0, None) / 0.01
+    feed = prepare_exchange(s, mesh, vols, x, v, u)
+    u_new = u * 0.97
+    force = particle_force(feed, u_new)
+    return s, mesh, feed, force, momentum_imbalance(feed, force, u_new, s.gas.density_kg_m3, vols)
+
+
+def test_shared_drag_balances_momentum_and_smooths_the_sink():
+    s, mesh, feed, force, imbalance = _feed(_scene(), shared=True)
+    assert imbalance < 1e-12
+    _, _, centre_feed, centre_force, centre_imbalance = _feed(_scene(), shared=False)
+    assert centre_imbalance < 1e-12
+    # every particle's K' is shared out whole
+    vols = mesh.volumes()
+    rho = s.gas.density_kg_m3
+    np.testing.assert_allclose(rho * (feed.ksl * vols).sum(), feed.k_eff.sum(), rtol=1e-12)
+    np.testing.assert_allclose(rho * (centre_feed.ksl * vols).sum(), centre_feed.k_eff.sum(), rtol=1e-12)
+    # rows d/2 high: the shared sink follows the solid fraction (no row holds a grain's whole drag)
+    rows = mesh.by_rows(feed.ksl)
+    centre_rows = mesh.by_rows(centre_feed.ksl)
+    bed = slice(3, 18)
+    assert np.abs(np.diff(rows[bed])).max() < np.abs(np.diff(centre_rows[bed])).max()
+
+
+def test_shared_drag_needs_the_smoothed_void_fraction():
+    with pytest.raises(SceneError, match="drag_cells"):
+        _scene(coupling__void_fraction="centre", coupling__drag_cells="shared")

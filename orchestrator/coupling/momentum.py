@@ -17,13 +17,22 @@ Ksl_c U_c and the explicit source S_c:
 and after the gas step the particle force is F_p = K'_p (U_c^{new} - w_p), so
 sum_p F_p = rho_f sum_c V_c (Ksl_c U_c^{new} - S_c): particles and gas exchange equal and
 opposite momentum every step, to round-off (:func:`momentum_imbalance` checks it).
+
+With ``coupling.drag_cells = "shared"`` (smoothed void fraction only) a particle's drag is not
+put in the one cell of its centre but shared among the cells its volume is in, with the same
+shares W_pc as its volume (sum_c W_pc = 1): U_c above becomes the share-weighted velocity
+sum_c W_pc U_c, Ksl_c = sum_p W_pc K'_p / (rho_f V_c) and S_c likewise. The balance holds as
+before. On rows finer than a grain this keeps the sink Ksl as smooth as the solid fraction,
+instead of a grain's whole drag in the thin row of its centre.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Optional
 
 import numpy as np
+from scipy import sparse
 
 from .drag import drag_coefficient
 from .interpolation import interpolate
@@ -41,6 +50,21 @@ class GasFeed:
     cells: np.ndarray  # (N,)
     relax_from: np.ndarray  # (N, 3) m/s, w_p
     voids: VoidFraction
+    shares: Optional[sparse.csr_matrix] = None
+    """(N, cells) how each particle's drag is shared among cells; None: all in the cell of its centre"""
+
+    def at_particles(self, u_cells: np.ndarray) -> np.ndarray:
+        """The cell velocity each particle's drag acts on: its cell's, or the share-weighted one."""
+        return u_cells[self.cells] if self.shares is None else self.shares @ u_cells
+
+    def to_cells(self, per_particle: np.ndarray, n_cells: int) -> np.ndarray:
+        """Per-cell sums of a per-particle quantity ((N,) or (N, 3)), by the same shares."""
+        if self.shares is not None:
+            return self.shares.T @ per_particle
+        if per_particle.ndim == 1:
+            return np.bincount(self.cells, weights=per_particle, minlength=n_cells)
+        return np.column_stack([np.bincount(self.cells, weights=per_particle[:, i], minlength=n_cells)
+                                for i in range(per_particle.shape[1])])
 
 
 def prepare_exchange(scene, mesh, volumes, x, v, u_cells, carry=None) -> GasFeed:
@@ -54,29 +78,28 @@ def prepare_exchange(scene, mesh, volumes, x, v, u_cells, carry=None) -> GasFeed
     p = scene.particles
     vf = void_fraction(mesh, x, p.radius_m, model=c.void_fraction, alpha_min=c.alpha_min)
     cells = vf.cell_of_particle
-    u_at = interpolate(mesh, u_cells, x, c.velocity_interpolation, cells)
-    corr = u_at - u_cells[cells]
-    k = drag_coefficient(c.drag_law, u_at, v, vf.alpha[cells], p.diameter_m, gas.density_kg_m3, gas.viscosity_pa_s)
+    shares = vf.shares if c.drag_cells == "shared" else None
+    u_own = u_cells[cells] if shares is None else shares @ u_cells
+    u_at = u_own if c.velocity_interpolation == "cell" else interpolate(mesh, u_cells, x, c.velocity_interpolation,
+                                                                          cells)
+    corr = u_at - u_own
+    alpha_p = vf.alpha[cells] if shares is None else shares @ vf.alpha
+    k = drag_coefficient(c.drag_law, u_at, v, alpha_p, p.diameter_m, gas.density_kg_m3, gas.viscosity_pa_s)
     k_eff = k / (1.0 + k * c.fluid_dt_s / p.mass_kg)
     w = v - corr
     if scene.gravity is not None:
         w = w.copy()
         w[:, 1] -= scene.gravity.acceleration_m_s2 * c.fluid_dt_s
     n_cells = mesh.n_cells
-    if c.two_way:
-        scale = 1.0 / (gas.density_kg_m3 * volumes)
-        ksl = np.bincount(cells, weights=k_eff, minlength=n_cells) * scale
-        source = np.column_stack(
-            [np.bincount(cells, weights=k_eff * w[:, i], minlength=n_cells) * scale for i in range(3)]
-        )
-        alpha = vf.alpha
-        if carry is not None:
-            source = source + carry
-    else:
-        ksl = np.zeros(n_cells)
-        source = np.zeros((n_cells, 3))
-        alpha = np.ones(n_cells)
-    return GasFeed(alpha, ksl, source, k_eff, cells, w, vf)
+    feed = GasFeed(np.ones(n_cells), np.zeros(n_cells), np.zeros((n_cells, 3)), k_eff, cells, w, vf, shares)
+    if not c.two_way:
+        return feed
+    scale = 1.0 / (gas.density_kg_m3 * volumes)
+    ksl = feed.to_cells(k_eff, n_cells) * scale
+    source = feed.to_cells(k_eff[:, None] * w, n_cells) * scale[:, None]
+    if carry is not None:
+        source = source + carry
+    return replace(feed, alpha=vf.alpha, ksl=ksl, source=source)
 
 
 def lag_carry(feed: GasFeed, force: np.ndarray, u_cells_new: np.ndarray, rho_f: float, volumes,
@@ -88,17 +111,14 @@ def lag_carry(feed: GasFeed, force: np.ndarray, u_cells_new: np.ndarray, rho_f: 
     gas's gain without the carry it received, plus the particles' gain) is handed back one
     step later, so over a run the exchange is balanced but for the last step's difference.
     """
-    n_cells = volumes.shape[0]
-    on_particles = np.column_stack(
-        [np.bincount(feed.cells, weights=force[:, i], minlength=n_cells) for i in range(3)]
-    )
+    on_particles = feed.to_cells(force, volumes.shape[0])
     gas_gain = rho_f * volumes[:, None] * (feed.source - carry_in - feed.ksl[:, None] * u_cells_new)
     return -(on_particles + gas_gain) / (rho_f * volumes[:, None])
 
 
 def particle_force(feed: GasFeed, u_cells_new: np.ndarray) -> np.ndarray:
     """F_p = K'_p (U_c^new - w_p), (N, 3) in N."""
-    return feed.k_eff[:, None] * (u_cells_new[feed.cells] - feed.relax_from)
+    return feed.k_eff[:, None] * (feed.at_particles(u_cells_new) - feed.relax_from)
 
 
 def momentum_imbalance(feed: GasFeed, force: np.ndarray, u_cells_new: np.ndarray, rho_f: float, volumes) -> float:

@@ -18,8 +18,10 @@ cells that needed the bound is returned so callers can report it.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
+from scipy import sparse
 
 
 def sphere_slab_fraction(centre: np.ndarray, radius: float, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -43,6 +45,9 @@ class VoidFraction:
     solid_volume: np.ndarray  # (n_cells,) particle volume per cell, m^3
     cell_of_particle: np.ndarray  # (N,) cell holding each centre
     bounded_cells: int  # cells raised to alpha_min
+    shares: Optional[sparse.csr_matrix] = None
+    """(N, n_cells) fraction of each particle's volume in each cell (rows sum to one); the smoothed
+    model only (``centre``: the one cell of the centre)"""
 
 
 def cell_index(mesh, position_m: np.ndarray) -> np.ndarray:
@@ -64,16 +69,18 @@ def void_fraction(mesh, position_m, radius_m: float, model: str = "centre", alph
     vp = 4.0 / 3.0 * np.pi * radius_m**3
     cells = cell_index(mesh, position_m)
     solid = np.zeros(mesh.n_cells)
+    shares = None
     if model == "centre":
         np.add.at(solid, cells, vp)
     elif model == "smoothed":
-        solid = _smoothed(mesh, position_m, radius_m, vp)
+        shares = volume_shares(mesh, position_m, radius_m)
+        solid = vp * np.asarray(shares.sum(axis=0)).ravel()
     else:
         raise ValueError(f"void fraction model {model!r} unknown; allowed: 'centre', 'smoothed'")
     raw = 1.0 - solid / mesh.volumes()
     bounded = int(np.count_nonzero(raw < alpha_min))
-    return VoidFraction(np.clip(raw, alpha_min, 1.0), solid, cells, bounded) if n else VoidFraction(
-        np.ones(mesh.n_cells), solid, cells, 0
+    return VoidFraction(np.clip(raw, alpha_min, 1.0), solid, cells, bounded, shares) if n else VoidFraction(
+        np.ones(mesh.n_cells), solid, cells, 0, shares
     )
 
 
@@ -103,17 +110,20 @@ def _axis_weights(edges, coords, r, periodic_length=None):
     return nbw, np.where(valid, w, 0.0)
 
 
-def _smoothed(mesh, pos, r, vp):
+def volume_shares(mesh, pos, r) -> sparse.csr_matrix:
+    """(N, n_cells) fraction of each sphere's volume in each cell: the product of its exact
+    sphere-slab fractions along x, y (and z); duplicate entries (a sphere wider than the mesh
+    along an axis) are summed."""
+    n = pos.shape[0]
     ix, wx = _axis_weights(mesh.x_edges, pos[:, 0], r, periodic_length=mesh.x_edges[-1])
     iy, wy = _axis_weights(mesh.y_edges, pos[:, 1], r)
-    solid = np.zeros(mesh.n_cells)
     if mesh.nz > 1:
         iz, wz = _axis_weights(mesh.z_edges, pos[:, 2], r)
     else:
-        iz, wz = np.zeros((pos.shape[0], 1), int), np.ones((pos.shape[0], 1))
-    for a in range(ix.shape[1]):
-        for b in range(iy.shape[1]):
-            for c in range(iz.shape[1]):
-                cell = (iz[:, c] * mesh.ny + iy[:, b]) * mesh.nx + ix[:, a]
-                np.add.at(solid, cell, vp * wx[:, a] * wy[:, b] * wz[:, c])
-    return solid
+        iz, wz = np.zeros((n, 1), int), np.ones((n, 1))
+    cell = (iz[:, None, None, :] * mesh.ny + iy[:, None, :, None]) * mesh.nx + ix[:, :, None, None]
+    weight = wx[:, :, None, None] * wy[:, None, :, None] * wz[:, None, None, :]
+    rows = np.broadcast_to(np.arange(n)[:, None, None, None], cell.shape)
+    keep = weight.ravel() > 0
+    return sparse.csr_matrix((weight.ravel()[keep], (rows.ravel()[keep], cell.ravel()[keep])),
+                             shape=(n, mesh.n_cells))

@@ -304,6 +304,10 @@ class Coupling(_Frozen):
     velocity_interpolation: Literal["cell", "linear"] = Field(
         "cell", description="gas velocity at a particle: its cell's value or linear between cell centres"
     )
+    drag_cells: Literal["centre", "shared"] = Field(
+        "centre", description="the cells a particle's drag acts on: the one holding its centre, or (smoothed void"
+        " fraction only) shared among the cells its volume is in, with the same shares"
+    )
     fluid_dt_s: Positive
     dem_steps_per_fluid_step: Annotated[int, Field(ge=1, le=100_000)] = 10
     two_way: bool = True
@@ -314,6 +318,15 @@ class Coupling(_Frozen):
         " gas receiving the lag's momentum difference one step later (balanced over the run)",
     )
     alpha_min: Annotated[float, Field(gt=0, lt=1)] = 0.3
+
+    @model_validator(mode="after")
+    def _check(self) -> "Coupling":
+        if self.drag_cells == "shared" and self.void_fraction != "smoothed":
+            raise ValueError(
+                f"drag_cells = 'shared' shares the drag like the volume: it needs void_fraction = 'smoothed'"
+                f" (got void_fraction = {self.void_fraction!r})"
+            )
+        return self
 
 
 class Scene(_Frozen):
