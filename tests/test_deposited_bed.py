@@ -219,3 +219,35 @@ def test_shared_drag_balances_momentum_and_smooths_the_sink():
 def test_shared_drag_needs_the_smoothed_void_fraction():
     with pytest.raises(SceneError, match="drag_cells"):
         _scene(coupling__void_fraction="centre", coupling__drag_cells="shared")
+
+
+# ------------------------------------------------------------------ the bed held while the air settles
+@pytest.mark.liggghts
+def test_bed_is_held_until_release_then_moves(liggghts_binary, tmp_path):
+    """coupling.release_s: no drag on the grains before it (a deposited bed stays at rest under a
+    wind far above threshold), the drag after it (grains move), the exchange balanced once free."""
+    from orchestrator.output.particles import iter_particles
+    from orchestrator.run import run_scene
+    from orchestrator.scene.tomlfile import scene_toml
+
+    s = _scene(gas__friction_velocity_m_s=1.2, coupling__release_s=0.02, time__duration_s=0.05,
+               output__particles_interval_s=0.01, particles__count=60)
+    path = tmp_path / "scene.toml"
+    path.write_text(scene_toml(s, "# held bed"))
+    summary = run_scene(path, tmp_path / "run", show_progress=False)
+    assert summary["particles_lost"] == 0
+    assert summary["max_momentum_imbalance"] < 1e-10
+    frames = list(iter_particles(tmp_path / "run"))
+    mobile = frames[0].types != 2
+    speeds = [float(np.linalg.norm(f.velocity_m_s[mobile], axis=1).max()) for f in frames]
+    times = [f.step * s.time.dem_dt_s for f in frames]
+    held = [v for t, v in zip(times, speeds) if t <= 0.02 + 1e-9]
+    free = [v for t, v in zip(times, speeds) if t >= 0.04 - 1e-9]
+    print(f"MEASURED max grain speed held {max(held):.2e} m/s, free {max(free):.2e} m/s")
+    assert max(held) < 1e-3
+    assert max(free) > 100 * max(held)
+
+
+def test_release_must_come_before_the_end():
+    with pytest.raises(SceneError, match="release_s"):
+        _scene(coupling__release_s=0.02)

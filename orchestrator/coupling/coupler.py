@@ -285,7 +285,7 @@ class CouplerLoop:
         self.take_gas(n, self.gas.step(feed.alpha, feed.ksl, feed.source))
         t2 = time.perf_counter()
         force = self.force(n, feed)
-        if self.scene.coupling.two_way:
+        if self.scene.coupling.two_way and not self.held(n):
             self.check_balance(n, feed, force)
         t3 = time.perf_counter()
         self.x, self.v = self.peer.advance(n, force)
@@ -306,7 +306,7 @@ class CouplerLoop:
         self.x, self.v = self.peer.receive(n)
         t4 = time.perf_counter()
         self.take_gas(n, gas_state)
-        if self.scene.coupling.two_way:
+        if self.scene.coupling.two_way and not self.held(n):
             self.state.carry = lag_carry(feed, force, self.u, self.scene.gas.density_kg_m3, self.volumes,
                                          self.state.carry)
         self.check_particles(n)
@@ -319,11 +319,16 @@ class CouplerLoop:
         self.state.bounded_max = max(self.state.bounded_max, feed.voids.bounded_cells)
         return feed
 
+    def held(self, n: int) -> bool:
+        """True while the grains are held against the wind (fluid step n ends at or before
+        coupling.release_s): the gas feels them, they feel no drag."""
+        return n * self.dt_f <= self.scene.coupling.release_s * (1.0 + 1e-12)
+
     def force(self, n: int, feed) -> np.ndarray:
-        """The drag on each particle from the gas velocity now, checked."""
+        """The drag on each particle from the gas velocity now, checked (zero while held)."""
         force = particle_force(feed, self.u)
         self.watch.check_forces(n, n * self.dt_f, self.ids, force)
-        return force
+        return np.zeros_like(force) if self.held(n) else force
 
     def take_gas(self, n: int, gas_state) -> None:
         """Check the gas's state of step n; keep the velocity the particles feel."""

@@ -318,6 +318,10 @@ class Coupling(_Frozen):
         " gas receiving the lag's momentum difference one step later (balanced over the run)",
     )
     alpha_min: Annotated[float, Field(gt=0, lt=1)] = 0.3
+    release_s: NonNegative = Field(
+        0.0, description="the grains are held against the wind until this time (no drag on them; the gas"
+        " feels them as a bed at rest and settles to its own profile over it), then released"
+    )
 
     @model_validator(mode="after")
     def _check(self) -> "Coupling":
@@ -400,6 +404,11 @@ class Scene(_Frozen):
             )
         if self.coupling is not None and self.gas is None:
             raise ValueError("[coupling] needs a [gas] section: there is no gas to couple to")
+        if self.coupling is not None and self.coupling.release_s >= self.time.duration_s:
+            raise ValueError(
+                f"coupling.release_s = {self.coupling.release_s} must be shorter than time.duration_s ="
+                f" {self.time.duration_s} (the grains would never be released)"
+            )
         if self.coupling is not None:
             ratio = self.coupling.fluid_dt_s / self.time.dem_dt_s
             if abs(ratio - self.coupling.dem_steps_per_fluid_step) > 1e-6 * ratio:
