@@ -15,6 +15,7 @@ Writes into ``<run_dir>/report/`` (or ``out``):
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 from pathlib import Path
@@ -25,9 +26,10 @@ import numpy as np
 
 from .. import __version__
 from ..errors import ResultReadError, SandstormError
-from ..stats import Options, analyse, load_run, sample_run
-from ..stats.pipeline import grid_for
+from ..stats import Analysis, Options, analyse, load_run, sample_run
 from ..rundir import RunDir
+from ..stats.pipeline import grid_for
+from ..stats.results import LogLaw
 from ..stats.store import flatten, write_results
 from . import findings as fnd
 from .figures import make_figures, placeholder
@@ -69,17 +71,16 @@ DEFINITIONS = (
 )
 
 
-def _short_window(res: dict) -> tuple[float, float]:
-    t0, t1 = res["window"]["t0_s"], res["window"]["t1_s"]
+def _short_window(res: Analysis) -> tuple[float, float]:
+    t0, t1 = res.window.t0_s, res.window.t1_s
     return t0, t0 + SHORT_FRACTION * (t1 - t0)
 
 
-def _balance_rows(res: dict) -> list[dict]:
+def _balance_rows(res: Analysis) -> list[dict]:
     rows = []
-    for name, b in res["binnings"].items():
-        for rname, v in b.get("balance", {}).items():
-            rows.append({"binning": b["label"], "range": rname, "bins": v["bins"],
-                         "max_abs": v["max_abs_pa"], "rms": v["rms_pa"]})
+    for b in res.binnings.values():
+        for rname, v in (b.balance or {}).items():
+            rows.append({"binning": b.label, "range": rname, "bins": v.bins, "max_abs": v.max_abs_pa, "rms": v.rms_pa})
     return rows
 
 
@@ -107,17 +108,16 @@ def build_report(run_dir: Path, window: Optional[Sequence[float]] = None, bins: 
     opts = Options(bins=int(bins), replicates=int(replicates))
     store = out / RunDir.STATS_H5
     sample_run(run, store, grid_for(run, opts))
-    res = analyse(store, run, window, opts)
-    res["main_binning"] = f"bins{opts.bins}"
+    res = dataclasses.replace(analyse(store, run, window, opts), main_binning=f"bins{opts.bins}")
     short_error = ""
     try:
         res_short = analyse(store, run, _short_window(res), opts, binnings=[], fine=True)
     except ResultReadError as exc:
         res_short, short_error = None, str(exc)
     with h5py.File(store, "a") as h5:
-        write_results(h5, "results/main", res)
+        write_results(h5, "results/main", res.to_dict())
         if res_short is not None:
-            write_results(h5, "results/short", res_short)
+            write_results(h5, "results/short", res_short.to_dict())
     files = [RunDir.STATS_H5] + write_tables(res, out)
     if res_short is not None:
         files += write_tables(res_short, out, tag="_short")
@@ -132,15 +132,15 @@ def build_report(run_dir: Path, window: Optional[Sequence[float]] = None, bins: 
         "description": run.scene.description,
         "run_dir": str(run_dir),
         "version": __version__,
-        "window": res["window"],
-        "steady": res["steady"],
-        "blocks": res["blocks"],
-        "surface": res["surface"],
-        "Q_mean": res["Q_mean"],
-        "fit": res["fit"],
+        "window": res.window,
+        "steady": res.steady,
+        "blocks": res.blocks,
+        "surface": res.surface,
+        "Q_mean": res.Q_mean,
+        "fit": res.fit,
         "balance": _balance_rows(res),
-        "imposed": res["gas"]["imposed_pa"],
-        "gas_reason": res["gas"].get("reason", ""),
+        "imposed": res.gas.imposed_pa,
+        "gas_reason": res.gas.reason or "",
         "wind": log_law_line(res, run.scene.particles.diameter_m),
         "figures": figs,
         "findings": fnd.as_rows(found),
@@ -153,28 +153,27 @@ def build_report(run_dir: Path, window: Optional[Sequence[float]] = None, bins: 
             "d_m": run.scene.particles.diameter_m}
 
 
-def log_law_line(res: dict, d_m: float) -> str:
+def log_law_line(res: Analysis, d_m: float) -> str:
     """The wind above the bed as a log law, one line (empty without gas)."""
-    fit = res["gas"].get("log_law")
+    fit = res.gas.log_law
     if not fit:
         return ""
-    us, z0, dep = fit["u_star_m_s"], fit["z0_m"], fit["origin_depth_m"]
-    if not math.isfinite(us["value"]):
-        return f"wind above the bed: no log-law fit ({fit['rows']} gas rows in the fit range)"
-    pm = lambda q, f=1.0: f"{q['value'] * f:.3g} +- {0.5 * (q['p84'] - q['p16']) * f:.2g}"  # noqa: E731
-    imposed = fit["imposed_u_star_m_s"]
+    us, z0, dep = fit.u_star_m_s, fit.z0_m, fit.origin_depth_m
+    if not math.isfinite(us.value):
+        return f"wind above the bed: no log-law fit ({fit.rows} gas rows in the fit range)"
+    pm = lambda q, f=1.0: f"{q.value * f:.3g} +- {0.5 * (q.p84 - q.p16) * f:.2g}"  # noqa: E731
+    imposed = fit.imposed_u_star_m_s
     imp = f"imposed {imposed:.3g}" if imposed is not None else "none imposed"
     return (f"wind above the bed as a log law: u* {pm(us)} m/s ({imp}), z0 {pm(z0, 1e3)} mm"
-            f" = {z0['value'] / d_m:.3g} d (a grain-rough bed at rest: d/30 = {fit['nikuradse_z0_m'] * 1e3:.2g} mm),"
-            f" origin {pm(dep, 1e3)} mm below the surface, rms {fit['rms_m_s']:.2g} m/s; {kappa_phrase(fit)}")
+            f" = {z0.value / d_m:.3g} d (a grain-rough bed at rest: d/30 = {fit.nikuradse_z0_m * 1e3:.2g} mm),"
+            f" origin {pm(dep, 1e3)} mm below the surface, rms {fit.rms_m_s:.2g} m/s; {kappa_phrase(fit)}")
 
 
-def kappa_phrase(fit: dict) -> str:
+def kappa_phrase(fit: LogLaw) -> str:
     """Which von Karman constant turned the log-law slope into u*, and from which closure."""
-    kappa = fit.get("kappa")
-    if kappa is None:  # a store written before the fit named its kappa
+    if fit.kappa is None:  # a store written before the fit named its kappa
         return "kappa not recorded (0.41 before it was taken from the closure)"
-    return f"kappa = {float(kappa):.4g} from {fit.get('kappa_source', 'the gas closure')}"
+    return f"kappa = {float(fit.kappa):.4g} from {fit.kappa_source}"
 
 
 def main(run_dir, window=None, bins: int = 100, out=None, findings_only: bool = False) -> int:
@@ -195,11 +194,11 @@ def main(run_dir, window=None, bins: int = 100, out=None, findings_only: bool = 
         print(f"error: {exc}", file=sys.stderr)
         return 2
     res = rep["result"]
-    w = res["window"]
+    w = res.window
     print(f"report: {rep['out'] / 'report.html'}")
-    print(f"window {w['t0_s']:.4g}-{w['t1_s']:.4g} s ({w['source']}), {w['snapshots']} snapshots,"
-          f" {res['blocks']['count']} bootstrap blocks")
-    print(f"bed surface {res['surface']['height_m'] * 1e3:.3f} mm")
+    print(f"window {w.t0_s:.4g}-{w.t1_s:.4g} s ({w.source}), {w.snapshots} snapshots,"
+          f" {res.blocks.count} bootstrap blocks")
+    print(f"bed surface {res.surface.height_m * 1e3:.3f} mm")
     line = log_law_line(res, rep["d_m"])
     if line:
         print(line)

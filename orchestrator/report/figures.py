@@ -19,6 +19,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..stats.results import Analysis, Band  # noqa: E402
+
 MM = 1e3
 
 
@@ -32,11 +34,11 @@ class Figure:
     reason: str = ""
 
 
-def _band(ax, h, prof, label, color, scale=1.0, marker=None):
+def _band(ax, h, prof: Band, label, color, scale=1.0, marker=None):
     h = np.asarray(h) * MM
-    v = np.asarray(prof["value"], dtype=float) * scale
-    lo1, hi1 = np.asarray(prof["p16"]) * scale, np.asarray(prof["p84"]) * scale
-    lo2, hi2 = np.asarray(prof["p2_5"]) * scale, np.asarray(prof["p97_5"]) * scale
+    v = np.asarray(prof.value, dtype=float) * scale
+    lo1, hi1 = np.asarray(prof.p16) * scale, np.asarray(prof.p84) * scale
+    lo2, hi2 = np.asarray(prof.p2_5) * scale, np.asarray(prof.p97_5) * scale
     ax.fill_betweenx(h, lo2, hi2, color=color, alpha=0.15, lw=0)
     ax.fill_betweenx(h, lo1, hi1, color=color, alpha=0.35, lw=0)
     ax.plot(v, h, color=color, lw=1.2, marker=marker, ms=3, label=label)
@@ -66,23 +68,23 @@ def placeholder(path: Path, title: str, reason: str):
     _save(fig, path)
 
 
-def _gas_or_reason(res) -> Optional[str]:
-    return None if res["gas"]["present"] else res["gas"]["reason"]
+def _gas_or_reason(res: Analysis) -> Optional[str]:
+    return None if res.gas.present else res.gas.reason
 
 
 def fig3(res, path):
-    b = res["binnings"]["fine"]
+    b = res.binnings["fine"]
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    _band(ax, b["height_m"], b["profiles"]["collision_frequency"], "contacts by midpoint", "C0")
-    _finish(ax, "contacts per bin per snapshot", f"Fig. 3 collision frequency ({b['label']})")
+    _band(ax, b.height_m, b.profiles.collision_frequency, "contacts by midpoint", "C0")
+    _finish(ax, "contacts per bin per snapshot", f"Fig. 3 collision frequency ({b.label})")
     _save(fig, path)
 
 
 def fig4(res, path):
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.5), sharey=True)
     for ax, name, tag in zip(axes, ("bins10", "bins100"), ("(a) 10 bins", "(b) 100 bins")):
-        b = res["binnings"][name]
-        _band(ax, b["height_m"], b["profiles"]["uv"], "<u'v'>", "C1", marker="o" if name == "bins10" else None)
+        b = res.binnings[name]
+        _band(ax, b.height_m, b.profiles.uv, "<u'v'>", "C1", marker="o" if name == "bins10" else None)
         ax.axvline(0, color="0.5", lw=0.6)
         _finish(ax, "<u'v'> (m²/s²)", f"Fig. 4{tag}")
     _save(fig, path)
@@ -90,14 +92,15 @@ def fig4(res, path):
 
 def _two_binnings(res, path, key, xlabel, title, color):
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    main = res["main_binning"]
-    _band(ax, res["binnings"][main]["height_m"], res["binnings"][main]["profiles"][key], main.replace("bins", "") + " bins", color)
+    main = res.main_binning
+    mb = res.binnings[main]
+    _band(ax, mb.height_m, getattr(mb.profiles, key), main.replace("bins", "") + " bins", color)
     if main != "bins10":
-        b = res["binnings"]["bins10"]
-        ax.plot(b["profiles"][key]["value"], np.asarray(b["height_m"]) * MM, "ks", ms=4, label="10 bins")
-        ax.errorbar(b["profiles"][key]["value"], np.asarray(b["height_m"]) * MM,
-                    xerr=[np.asarray(b["profiles"][key]["value"]) - b["profiles"][key]["p16"],
-                          np.asarray(b["profiles"][key]["p84"]) - b["profiles"][key]["value"]],
+        b = res.binnings["bins10"]
+        p = getattr(b.profiles, key)
+        ax.plot(p.value, np.asarray(b.height_m) * MM, "ks", ms=4, label="10 bins")
+        ax.errorbar(p.value, np.asarray(b.height_m) * MM,
+                    xerr=[np.asarray(p.value) - p.p16, np.asarray(p.p84) - p.value],
                     fmt="none", ecolor="k", lw=0.8)
     ax.axvline(0, color="0.5", lw=0.6)
     ax.legend(fontsize=8)
@@ -114,22 +117,22 @@ def fig6(res, path):
 
 
 def fig7(res, path):
-    g = res["gas"]
+    g = res.gas
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    _band(ax, g["height_faces_m"], g["air_stress"], "alpha_f mu_eff dU/dy", "C0")
-    if g["imposed_pa"] is not None:
-        ax.axvline(g["imposed_pa"], color="k", ls="--", lw=0.9, label=f"imposed {g['imposed_pa']:.3g} Pa")
+    _band(ax, g.height_faces_m, g.air_stress, "alpha_f mu_eff dU/dy", "C0")
+    if g.imposed_pa is not None:
+        ax.axvline(g.imposed_pa, color="k", ls="--", lw=0.9, label=f"imposed {g.imposed_pa:.3g} Pa")
     ax.legend(fontsize=8)
     _finish(ax, "air shear stress (Pa)", "Fig. 7 air shear stress")
     _save(fig, path)
 
 
 def fig8(res, path):
-    main = res["main_binning"]
-    b = res["binnings"][main]
+    main = res.main_binning
+    b = res.binnings[main]
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    _band(ax, b["height_m"], b["profiles"]["air_plus_reynolds"], "air + Reynolds", "C4")
-    imp = res["gas"]["imposed_pa"]
+    _band(ax, b.height_m, b.profiles.air_plus_reynolds, "air + Reynolds", "C4")
+    imp = res.gas.imposed_pa
     if imp is not None:
         ax.axvline(imp, color="k", ls="--", lw=0.9, label=f"imposed {imp:.3g} Pa")
     ax.legend(fontsize=8)
@@ -138,69 +141,67 @@ def fig8(res, path):
 
 
 def fig_collision(res_w, path, number):
-    lv = res_w["levels"]
-    w = res_w["window"]
+    lv = res_w.levels
+    w = res_w.window
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    h = np.asarray(lv["height_m"])
-    sel = np.asarray(lv["samples"]) > 0
-    prof = {k: np.where(sel, np.asarray(v), np.nan) if isinstance(v, np.ndarray) else v
-            for k, v in lv["collision_stress"].items()}
+    h = np.asarray(lv.height_m)
+    sel = np.asarray(lv.samples) > 0
+    prof = lv.collision_stress.map(lambda v: np.where(sel, np.asarray(v), np.nan) if isinstance(v, np.ndarray) else v)
     _band(ax, h, prof, "F_c(h)", "C5")
     ax.axvline(0, color="0.5", lw=0.6)
     if sel.any():
         top = h[sel].max()
         ax.set_ylim(h[sel].min() * MM - 0.5, top * MM + 0.5)
     _finish(ax, "generalized collision stress F_c (Pa)",
-            f"Fig. {number} generalized collision stress, {w['t0_s']:.4g}-{w['t1_s']:.4g} s")
+            f"Fig. {number} generalized collision stress, {w.t0_s:.4g}-{w.t1_s:.4g} s")
     _save(fig, path)
 
 
 def fig11(res, path):
-    main = res["main_binning"]
+    main = res.main_binning
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.8))
-    has_gas = res["gas"]["present"]
+    has_gas = res.gas.present
     for ax, name in zip(axes, (main, "fine")):
-        b = res["binnings"][name]
-        p = b["profiles"]
+        b = res.binnings[name]
+        p = b.profiles
         if has_gas:
-            _band(ax, b["height_m"], p["air_stress"], "air", "C0")
-        _band(ax, b["height_m"], p["reynolds_stress"], "Reynolds", "C3")
-        coll = {k: (np.nan_to_num(v) if isinstance(v, np.ndarray) else v) for k, v in p["collision_stress"].items()}
-        _band(ax, b["height_m"], coll, "collision", "C5")
+            _band(ax, b.height_m, p.air_stress, "air", "C0")
+        _band(ax, b.height_m, p.reynolds_stress, "Reynolds", "C3")
+        coll = p.collision_stress.map(lambda v: np.nan_to_num(v) if isinstance(v, np.ndarray) else v)
+        _band(ax, b.height_m, coll, "collision", "C5")
         if has_gas:
-            _band(ax, b["height_m"], p["total_stress"], "air + Reynolds + collision", "k")
-        imp = res["gas"]["imposed_pa"]
+            _band(ax, b.height_m, p.total_stress, "air + Reynolds + collision", "k")
+        imp = res.gas.imposed_pa
         if imp is not None:
             ax.axvline(imp, color="k", ls="--", lw=0.9, label=f"imposed {imp:.3g} Pa")
         ax.legend(fontsize=7)
         title = "Fig. 11 stress balance" if has_gas else "Fig. 11 (partial): no gas in this run, no balance"
-        _finish(ax, "stress (Pa)", f"{title} ({b['label'] if name == 'fine' else name.replace('bins', '') + ' bins'})")
+        _finish(ax, "stress (Pa)", f"{title} ({b.label if name == 'fine' else name.replace('bins', '') + ' bins'})")
     _save(fig, path)
 
 
 def fig12(res, path):
-    main = res["main_binning"]
-    b = res["binnings"][main]
-    fit = res.get("fit")
+    main = res.main_binning
+    b = res.binnings[main]
+    fit = res.fit
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    q = b["profiles"]["q"]
-    h = np.asarray(b["height_m"])
-    val = np.asarray(q["value"], dtype=float)
+    q = b.profiles.q
+    h = np.asarray(b.height_m)
+    val = np.asarray(q.value, dtype=float)
     pos = val > 0
     floor = np.where(pos, 1e-3 * val, np.nan)  # log axis: a band reaching q <= 0 is drawn down to 1e-3 q
-    logq = {k: (np.where(pos, np.maximum(np.asarray(v, dtype=float), floor), np.nan) if k != "unit" else v)
-            for k, v in q.items()}
+    logq = q.map(lambda v: np.where(pos, np.maximum(np.asarray(v, dtype=float), floor), np.nan))
     _band(ax, h, logq, f"q(h), {main.replace('bins', '')} bins (q > 0)", "C1", marker=".")
-    fb = res["binnings"]["fine"]
-    fq = np.asarray(fb["profiles"]["q"]["value"])
-    ax.plot(np.where(fq > 0, fq, np.nan), np.asarray(fb["height_m"]) * MM, color="0.5", lw=0.8, label="q(h), fine grid")
-    if fit is not None and fit["ok"]:
-        hh = np.linspace(0, max(fit["h_max_m"], 1e-6), 100)
-        ax.plot(fit["q0"]["value"] * np.exp(-hh / fit["lambda_m"]["value"]), hh * MM, "k-", lw=1.2,
-                label=f"q0 exp(-h/lambda): q0 = {fit['q0']['value']:.3g}, lambda = {fit['lambda_m']['value'] * MM:.3g} mm")
-        reps_ok = np.isfinite(fit["q0"]["p16"]) and np.isfinite(fit["lambda_m"]["p16"])
+    fb = res.binnings["fine"]
+    fq = np.asarray(fb.profiles.q.value)
+    ax.plot(np.where(fq > 0, fq, np.nan), np.asarray(fb.height_m) * MM, color="0.5", lw=0.8, label="q(h), fine grid")
+    if fit is not None and fit.ok:
+        hh = np.linspace(0, max(fit.h_max_m, 1e-6), 100)
+        ax.plot(fit.q0.value * np.exp(-hh / fit.lambda_m.value), hh * MM, "k-", lw=1.2,
+                label=f"q0 exp(-h/lambda): q0 = {fit.q0.value:.3g}, lambda = {fit.lambda_m.value * MM:.3g} mm")
+        reps_ok = np.isfinite(fit.q0.p16) and np.isfinite(fit.lambda_m.p16)
         if reps_ok:
-            for q0, lam in ((fit["q0"]["p16"], fit["lambda_m"]["p16"]), (fit["q0"]["p84"], fit["lambda_m"]["p84"])):
+            for q0, lam in ((fit.q0.p16, fit.lambda_m.p16), (fit.q0.p84, fit.lambda_m.p84)):
                 ax.plot(q0 * np.exp(-hh / lam), hh * MM, "k:", lw=0.8)
     if np.any(pos) or np.any(fq > 0):
         ax.set_xscale("log")
@@ -208,56 +209,56 @@ def fig12(res, path):
         ax.text(0.5, 0.5, "q <= 0 in every bin: nothing to draw on a log axis", transform=ax.transAxes,
                 ha="center", color="firebrick")
     ax.legend(fontsize=7)
-    note = "" if fit is None or "note" not in fit else " (no significant transport)"
+    note = "" if fit is None or fit.note is None else " (no significant transport)"
     _finish(ax, "q (kg m⁻² s⁻¹), log scale", f"Fig. 12 sand transport rate{note}")
     _save(fig, path)
 
 
 def fig_series(res, path):
-    s = res["series"]
+    s = res.series
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-    axes[0].plot(s["time_s"], s["Q"], "C1.-", lw=0.8)
+    axes[0].plot(s.time_s, s.Q, "C1.-", lw=0.8)
     axes[0].set_ylabel("Q (kg m⁻¹ s⁻¹)")
-    axes[1].plot(s["time_s"], np.asarray(s["y_cm"]) * MM, "C0.-", lw=0.8)
+    axes[1].plot(s.time_s, np.asarray(s.y_cm) * MM, "C0.-", lw=0.8)
     axes[1].set_ylabel("centre-of-mass height (mm)")
     axes[1].set_xlabel("t (s)")
-    w = res["window"]
+    w = res.window
     for ax in axes:
-        ax.axvspan(w["t0_s"], w["t1_s"], color="C2", alpha=0.12, label="statistics window")
-        t_ss = res["steady"]["time_s"]
-        if res["steady"]["reached"] and np.isfinite(t_ss):
+        ax.axvspan(w.t0_s, w.t1_s, color="C2", alpha=0.12, label="statistics window")
+        t_ss = res.steady.time_s
+        if res.steady.reached and np.isfinite(t_ss):
             ax.axvline(t_ss, color="k", ls="--", lw=0.8, label="detected steady state")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
-    axes[0].set_title("Q(t), y_cm(t), steady state and window" if res["steady"]["reached"]
+    axes[0].set_title("Q(t), y_cm(t), steady state and window" if res.steady.reached
                       else "Q(t), y_cm(t) and window (no steady state detected)", fontsize=10)
     _save(fig, path)
 
 
 def fig_packing(res, path):
-    s = res["surface"]
+    s = res.surface
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    ax.plot(s["profile_solid_fraction"], np.asarray(s["profile_centres_m"]) * MM, "C0.-")
-    ax.axhline(s["height_m"] * MM, color="k", ls="--", lw=0.8, label=f"surface {s['height_m'] * MM:.3f} mm")
-    ax.axvline(0.5 * s["bulk_solid_fraction"], color="0.5", ls=":", lw=0.8, label="half bulk")
+    ax.plot(s.profile_solid_fraction, np.asarray(s.profile_centres_m) * MM, "C0.-")
+    ax.axhline(s.height_m * MM, color="k", ls="--", lw=0.8, label=f"surface {s.height_m * MM:.3f} mm")
+    ax.axvline(0.5 * s.bulk_solid_fraction, color="0.5", ls=":", lw=0.8, label="half bulk")
     ax.set_xlabel("solid fraction (window mean, bins one diameter tall)")
     ax.set_ylabel("y above the bottom (mm)")
-    top = np.nonzero(np.asarray(s["profile_solid_fraction"]) > 0)[0]
+    top = np.nonzero(np.asarray(s.profile_solid_fraction) > 0)[0]
     if top.size:
-        ax.set_ylim(0, min(np.asarray(s["profile_centres_m"])[-1], 2.5 * s["height_m"] + 1e-3) * MM)
+        ax.set_ylim(0, min(np.asarray(s.profile_centres_m)[-1], 2.5 * s.height_m + 1e-3) * MM)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     ax.set_title("bed surface from the packing", fontsize=10)
     _save(fig, path)
 
 
-def make_figures(res: dict, res_short: dict, out: Path) -> list[Figure]:
+def make_figures(res: Analysis, res_short: Analysis, out: Path) -> list[Figure]:
     """Write every PNG; returns the list in page order."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     gas_reason = _gas_or_reason(res)
-    w = res["window"]
-    ws = res_short["window"]
+    w = res.window
+    ws = res_short.window
     specs: list[tuple[str, str, str, Callable | None, Optional[str]]] = [
         ("3", "collision frequency", "Contacts per bin (by contact midpoint) per contact snapshot, fine grid.", fig3, None),
         ("4", "<u'v'> with 10 and 100 bins", "Correlation of particle velocity fluctuations about each bin's window mean.", fig4, None),
@@ -266,10 +267,10 @@ def make_figures(res: dict, res_short: dict, out: Path) -> list[Figure]:
         ("7", "air shear stress", "alpha_f rho_f nu_eff dU/dy on the gas mesh faces, row-averaged.", fig7, gas_reason),
         ("8", "air + Reynolds stress", "Air shear stress interpolated to the bin centres plus R_xy.", fig8, gas_reason),
         ("9", "generalized collision stress, short window",
-         f"F_c(h) at every base level, window {ws['t0_s']:.4g}-{ws['t1_s']:.4g} s (first 60 % of the main window,"
+         f"F_c(h) at every base level, window {ws.t0_s:.4g}-{ws.t1_s:.4g} s (first 60 % of the main window,"
          " the paper's 3-6.58 s against 3-8.98 s).", None, None),
         ("10", "generalized collision stress, full window",
-         f"F_c(h) at every base level, window {w['t0_s']:.4g}-{w['t1_s']:.4g} s.", None, None),
+         f"F_c(h) at every base level, window {w.t0_s:.4g}-{w.t1_s:.4g} s.", None, None),
         ("11", "stress balance",
          "Air + Reynolds + collision stress against the imposed top stress (the paper's Fig. 11, 'three kinds of"
          " stress', with their sum added); left: main binning, right: fine grid. Collision stress is the bin"
@@ -298,5 +299,5 @@ def make_figures(res: dict, res_short: dict, out: Path) -> list[Figure]:
     fig_series(res, out / "series.png")
     figs.append(Figure("S1", "series.png", "Q(t) and steady state", "Transport rate per unit width and centre-of-mass height per snapshot."))
     fig_packing(res, out / "packing.png")
-    figs.append(Figure("S2", "packing.png", "bed surface", res["surface"]["method"]))
+    figs.append(Figure("S2", "packing.png", "bed surface", res.surface.method))
     return figs

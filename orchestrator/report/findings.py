@@ -30,6 +30,7 @@ from scipy.stats import spearmanr
 from ..errors import ResultReadError
 from ..stats.pipeline import Options
 from ..rundir import RunDir
+from ..stats.results import Analysis, Band, BinningResult, Levels, TransportFit
 from ..stats.store import read_results
 from ..stats.transport import fit_mask
 
@@ -141,33 +142,41 @@ def _pm(x: float, s: float, unit: str = "", digits: int = 3) -> str:
     return f"{_g(x, digits)} ± {_g(s, 2)}{u}"
 
 
-def _prof(b: dict, key: str) -> tuple[np.ndarray, np.ndarray]:
+def _prof(p: Band) -> tuple[np.ndarray, np.ndarray]:
     """(value, sigma) of a profile; sigma = half the 16-84 % band."""
-    p = b["profiles"][key]
-    return np.asarray(p["value"], float), 0.5 * (np.asarray(p["p84"], float) - np.asarray(p["p16"], float))
+    return np.asarray(p.value, float), _sigma(p)
 
 
-def _edges(res: dict, b: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _sigma(p: Band) -> np.ndarray:
+    return 0.5 * (np.asarray(p.p84, float) - np.asarray(p.p16, float))
+
+
+def _edges(res: Analysis, b: BinningResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(centre, lower, upper) heights above the surface of a binning's bins, m."""
-    y_s = res["surface"]["height_m"]
-    return np.asarray(b["height_m"], float), np.asarray(b["lower_m"], float) - y_s, np.asarray(b["upper_m"], float) - y_s
+    y_s = res.surface.height_m
+    return np.asarray(b.height_m, float), np.asarray(b.lower_m, float) - y_s, np.asarray(b.upper_m, float) - y_s
 
 
-def _main(res: dict) -> dict:
-    name = res.get("main_binning") or (res.get("fit") or {}).get("binning") or "bins100"
-    return res["binnings"][name]
+def _main(res: Analysis) -> BinningResult:
+    name = res.main_binning or (res.fit.binning if res.fit is not None else None) or "bins100"
+    return res.binnings[name]
 
 
-def grain_top_m(res: dict) -> float:
+def _min_samples(fit: TransportFit) -> int:
+    """The fit's sample threshold (the default of the pipeline when the result does not record it)."""
+    return fit.min_samples if fit.min_samples is not None else Options().min_fit_samples
+
+
+def grain_top_m(res: Analysis) -> float:
     """Height above the surface of the upper edge of the highest bin (main binning) that ever held a grain."""
     b = _main(res)
     _, _, up = _edges(res, b)
-    n = np.asarray(b["profiles"]["samples"]["value"], float)
+    n = np.asarray(b.profiles.samples.value, float)
     occ = np.nonzero(n > 0)[0]
     return float(up[occ[-1]]) if occ.size else float("nan")
 
 
-def _no_layer(res: dict) -> str:
+def _no_layer(res: Analysis) -> str:
     return f"no grain above {_g(grain_top_m(res) * MM)} mm in the window: no saltation layer"
 
 
@@ -176,19 +185,19 @@ def _row(fig: str, quantity: str, value: float, sigma: float, unit: str, ours: s
 
 
 # ------------------------------------------------------------------------------------ the findings
-def fig3(res: dict, diameter_m: float) -> SeedFinding:
+def fig3(res: Analysis, diameter_m: float) -> SeedFinding:
     q = "contacts per snapshot per mm of height, below -1.0 mm / above 4.0 mm; thickness of the fall from 90 % to 1 %"
-    b = res["binnings"].get("fine") or _main(res)
-    n_c = int(res["window"].get("contact_snapshots", 0))
+    b = res.binnings.get("fine") or _main(res)
+    n_c = int(res.window.contact_snapshots)
     if n_c == 0:
         return _row("3", q, np.nan, np.nan, "1", "n/a", UNSURE, "no contact snapshots in the window")
     h, lo, up = _edges(res, b)
-    f, fs = _prof(b, "collision_frequency")
+    f, fs = _prof(b.profiles.collision_frequency)
     w_mm = (up - lo) * MM
     bed = up <= COLLISION_BED_BELOW_MM / MM
     above = lo >= COLLISION_NONE_ABOVE_MM / MM
     if not bed.any() or not above.any():
-        why = (f"the {b['label']} spans {_g(lo[0] * MM)} to {_g(up[-1] * MM)} mm: nothing below"
+        why = (f"the {b.label} spans {_g(lo[0] * MM)} to {_g(up[-1] * MM)} mm: nothing below"
                f" {COLLISION_BED_BELOW_MM} mm or above {COLLISION_NONE_ABOVE_MM} mm to compare")
         return _row("3", q, np.nan, np.nan, "1", "n/a", UNSURE, why)
     low, low_s = f[bed].sum() / w_mm[bed].sum(), fs[bed].sum() / w_mm[bed].sum()
@@ -220,14 +229,14 @@ def fig3(res: dict, diameter_m: float) -> SeedFinding:
     return _row("3", q, ratio, np.nan, "1", ours, _all(v_ratio, v_thin), why)
 
 
-def fig4(res: dict) -> SeedFinding:
+def fig4(res: Analysis) -> SeedFinding:
     q = "height of the peak of |<u'v'>| (10 bins, bins with >= 100 samples) and its rise and fall"
-    b = res["binnings"].get("bins10")
+    b = res.binnings.get("bins10")
     if b is None:
         return _row("4", q, np.nan, np.nan, "mm", "n/a", UNSURE, "no 10-bin profile in the analysis")
     h, _, _ = _edges(res, b)
-    uv, s = _prof(b, "uv")
-    n = np.asarray(b["profiles"]["samples"]["value"], float)
+    uv, s = _prof(b.profiles.uv)
+    n = np.asarray(b.profiles.samples.value, float)
     a = np.abs(uv)
     idx = np.nonzero((n >= MIN_BIN_SAMPLES) & np.isfinite(a))[0]
     if idx.size < 3:
@@ -254,14 +263,14 @@ def fig4(res: dict) -> SeedFinding:
     return _row("4", q, h[j] * MM, np.nan, "mm", ours, verdict, why)
 
 
-def _peak_100(res: dict) -> str:
+def _peak_100(res: Analysis) -> str:
     """Where the 100-bin profile puts the peak of |<u'v'>| (the paper: same shape, noisier)."""
-    b = res["binnings"].get("bins100")
-    if b is None or "uv" not in b["profiles"]:
+    b = res.binnings.get("bins100")
+    if b is None or b.profiles.uv is None:
         return ""
-    a = np.abs(_prof(b, "uv")[0])
-    ok = np.nonzero((np.asarray(b["profiles"]["samples"]["value"], float) >= MIN_BIN_SAMPLES) & np.isfinite(a))[0]
-    return f"; 100 bins: peak at {_g(b['height_m'][ok[np.argmax(a[ok])]] * MM)} mm" if ok.size else ""
+    a = np.abs(_prof(b.profiles.uv)[0])
+    ok = np.nonzero((np.asarray(b.profiles.samples.value, float) >= MIN_BIN_SAMPLES) & np.isfinite(a))[0]
+    return f"; 100 bins: peak at {_g(b.height_m[ok[np.argmax(a[ok])]] * MM)} mm" if ok.size else ""
 
 
 def _slope(x: np.ndarray, y: np.ndarray, s: np.ndarray) -> tuple[float, float]:
@@ -275,12 +284,12 @@ def _slope(x: np.ndarray, y: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     return b, math.sqrt((max(chi2, 1.0) if use_w else chi2) / sxx)
 
 
-def fig5(res: dict) -> SeedFinding:
+def fig5(res: Analysis) -> SeedFinding:
     q = "|C| in the lowest occupied bin; gain of |C| across the occupied column (weighted slope, main binning)"
     b = _main(res)
     h, _, _ = _edges(res, b)
-    c, s = _prof(b, "C")
-    n = np.asarray(b["profiles"]["samples"]["value"], float)
+    c, s = _prof(b.profiles.C)
+    n = np.asarray(b.profiles.samples.value, float)
     a = np.abs(c)
     idx = np.nonzero((n >= MIN_BIN_SAMPLES) & np.isfinite(a))[0]
     if idx.size == 0:
@@ -305,12 +314,12 @@ def fig5(res: dict) -> SeedFinding:
                 _all(v_bottom, v_trend), why)
 
 
-def fig6(res: dict) -> SeedFinding:
+def fig6(res: Analysis) -> SeedFinding:
     q = "height of the R_xy peak above the surface (main binning); mean R_xy in the top of the box"
     b = _main(res)
     h, lo, up = _edges(res, b)
-    r, s = _prof(b, "reynolds_stress")
-    n = np.asarray(b["profiles"]["samples"]["value"], float)
+    r, s = _prof(b.profiles.reynolds_stress)
+    n = np.asarray(b.profiles.samples.value, float)
     ok = np.isfinite(r) & (n > 0)
     if not ok.any():
         return _row("6", q, np.nan, np.nan, "mm", "n/a", UNSURE, "no grain in the window")
@@ -324,7 +333,7 @@ def fig6(res: dict) -> SeedFinding:
         v_peak, where = NO, where + " (inside the bed)"
     else:
         v_peak = YES if h[j] <= R_PEAK_ABOVE_BED_MAX_MM / MM else NO
-    top = np.asarray(b["centre_m"], float) >= TOP_FRACTION * float(np.max(b["upper_m"]))
+    top = np.asarray(b.centre_m, float) >= TOP_FRACTION * float(np.max(b.upper_m))
     if not top.any():
         return _row("6", q, h[j] * MM, np.nan, "mm", where, _all(v_peak, UNSURE), f"{where}; no bin in the top of the box")
     rt, rts = float(np.mean(r[top])), float(np.mean(s[top]))
@@ -335,15 +344,15 @@ def fig6(res: dict) -> SeedFinding:
                 _all(v_peak, v_top), f"{where}; {tail}")
 
 
-def fig7(res: dict) -> SeedFinding:
+def fig7(res: Analysis) -> SeedFinding:
     q = "air shear stress at the top gas face vs the imposed stress; height where it first reaches 95 %"
-    g = res["gas"]
-    imp = g.get("imposed_pa")
-    if not g.get("present") or imp is None:
-        return _row("7", q, np.nan, np.nan, "Pa", "n/a", UNSURE, f"no gas: {g.get('reason') or 'no imposed stress'}")
-    hf = np.asarray(g["height_faces_m"], float)
-    v = np.asarray(g["air_stress"]["value"], float)
-    s = 0.5 * (np.asarray(g["air_stress"]["p84"], float) - np.asarray(g["air_stress"]["p16"], float))
+    g = res.gas
+    imp = g.imposed_pa
+    if not g.present or imp is None:
+        return _row("7", q, np.nan, np.nan, "Pa", "n/a", UNSURE, f"no gas: {g.reason or 'no imposed stress'}")
+    hf = np.asarray(g.height_faces_m, float)
+    v = np.asarray(g.air_stress.value, float)
+    s = _sigma(g.air_stress)
     tol = STRESS_REL_TOL * imp
     dev = v[-1] - imp
     v_reach = at_most(abs(dev), s[-1], tol)
@@ -362,15 +371,15 @@ def fig7(res: dict) -> SeedFinding:
     return _row("7", q, v[-1], s[-1], "Pa", f"{_pm(v[-1], s[-1], 'Pa', 4)}; {reach}", _all(v_reach, v_grow), why)
 
 
-def fig8(res: dict) -> SeedFinding:
+def fig8(res: Analysis) -> SeedFinding:
     q = "mean of air + R_xy - imposed above 20 mm; mean deficit below 20 mm (above the bed) relative to above"
-    g = res["gas"]
-    imp = g.get("imposed_pa")
+    g = res.gas
+    imp = g.imposed_pa
     b = _main(res)
-    if not g.get("present") or imp is None or "air_plus_reynolds" not in b["profiles"]:
-        return _row("8", q, np.nan, np.nan, "Pa", "n/a", UNSURE, f"no gas: {g.get('reason') or 'no imposed stress'}")
+    if not g.present or imp is None or b.profiles.air_plus_reynolds is None:
+        return _row("8", q, np.nan, np.nan, "Pa", "n/a", UNSURE, f"no gas: {g.reason or 'no imposed stress'}")
     h, lo, up = _edges(res, b)
-    t, s = _prof(b, "air_plus_reynolds")
+    t, s = _prof(b.profiles.air_plus_reynolds)
     above = lo >= AIR_REYNOLDS_ABOVE_MM / MM
     below = (lo >= 0) & (up <= AIR_REYNOLDS_ABOVE_MM / MM)
     if not above.any():
@@ -392,26 +401,26 @@ def fig8(res: dict) -> SeedFinding:
                 _all(v_above, v_below), why)
 
 
-def _roughness(lv: dict) -> float:
+def _roughness(lv: Levels) -> float:
     """rms change of F_c from one level to the next inside the bed: how smooth the window made it."""
-    F = np.asarray(lv["collision_stress"]["value"], float)
-    sel = (np.asarray(lv["samples"], float) >= MIN_LEVEL_CONTACTS) & (np.asarray(lv["height_m"], float) < 0) & np.isfinite(F)
+    F = np.asarray(lv.collision_stress.value, float)
+    sel = (np.asarray(lv.samples, float) >= MIN_LEVEL_CONTACTS) & (np.asarray(lv.height_m, float) < 0) & np.isfinite(F)
     return float(np.sqrt(np.mean(np.diff(F[sel]) ** 2))) if sel.sum() > 1 else float("nan")
 
 
-def fig9_10(res: dict, res_short: Optional[dict] = None) -> SeedFinding:
+def fig9_10(res: Analysis, res_short: Optional[Analysis] = None) -> SeedFinding:
     q = "F_c at the lowest level with contacts; mean F_c over the levels inside the bed (paper values x imposed/14.7)"
-    lv = res.get("levels")
-    imp = res["gas"].get("imposed_pa")
+    lv = res.levels
+    imp = res.gas.imposed_pa
     if lv is None:
         return _row("9, 10", q, np.nan, np.nan, "Pa", "n/a", UNSURE, "no collision levels in the analysis")
     if imp is None:
         return _row("9, 10", q, np.nan, np.nan, "Pa", "n/a", UNSURE,
                     "no imposed stress (dry run): the paper's 13 Pa is the response to 14.7 Pa of wind")
-    h = np.asarray(lv["height_m"], float)
-    F = np.asarray(lv["collision_stress"]["value"], float)
-    s = 0.5 * (np.asarray(lv["collision_stress"]["p84"], float) - np.asarray(lv["collision_stress"]["p16"], float))
-    ok = (np.asarray(lv["samples"], float) >= MIN_LEVEL_CONTACTS) & np.isfinite(F)
+    h = np.asarray(lv.height_m, float)
+    F = np.asarray(lv.collision_stress.value, float)
+    s = _sigma(lv.collision_stress)
+    ok = (np.asarray(lv.samples, float) >= MIN_LEVEL_CONTACTS) & np.isfinite(F)
     bed = ok & (h < 0)
     if not bed.any():
         return _row("9, 10", q, np.nan, np.nan, "Pa", "n/a", UNSURE,
@@ -426,41 +435,41 @@ def fig9_10(res: dict, res_short: Optional[dict] = None) -> SeedFinding:
     v_mean = _all(at_least(m, ms, lo_t), at_most(m, ms, hi_t))
     why = (f"F_c = {_pm(F[j], s[j], 'Pa')} at the lowest level ({_g(h[j] * MM)} mm) vs {_g(target)} ± {_g(COLLISION_REL_TOL * target, 2)} Pa;"
            f" bed mean {_pm(m, ms, 'Pa')} vs {_g(lo_t, 2)}-{_g(hi_t, 2)} Pa")
-    if res_short is not None and "levels" in res_short:
-        rough = [_roughness(r["levels"]) for r in (res_short, res)]
+    if res_short is not None and res_short.levels is not None:
+        rough = [_roughness(r.levels) for r in (res_short, res)]
         why += f"; rms level-to-level change in the bed {_g(rough[0], 2)} Pa (short window), {_g(rough[1], 2)} Pa (full)"
     return _row("9, 10", q, F[j], s[j], "Pa", f"bottom {_pm(F[j], s[j], 'Pa')}; bed mean {_pm(m, ms, 'Pa')}",
                 _all(v_bottom, v_mean), why)
 
 
-def fig12(res: dict) -> SeedFinding:
+def fig12(res: Analysis) -> SeedFinding:
     q = "lambda of q0 exp(-h/lambda) above the surface, weighted R² of ln q; q of the top bed bin vs the extrapolation"
-    fit = res.get("fit")
+    fit = res.fit
     if fit is None:
         return _row("12", q, np.nan, np.nan, "mm", "n/a", UNSURE, "no exponential fit in the analysis")
-    b = res["binnings"][fit["binning"]]
+    b = res.binnings[fit.binning]
     h, lo, up = _edges(res, b)
-    qv, qs = _prof(b, "q")
-    n = np.asarray(b["profiles"]["samples"]["value"], float)
-    if not fit.get("ok"):
+    qv, qs = _prof(b.profiles.q)
+    n = np.asarray(b.profiles.samples.value, float)
+    if not fit.ok:
         bed = np.nonzero((up <= 0) & (n > 0))[0]
         creep = f"; q in the bed up to {_g(np.max(qv[bed]))} kg/(m² s)" if bed.size else ""
-        why = (f"{fit.get('bins_used', 0)} bin(s) above the surface with >= {fit.get('min_samples', Options().min_fit_samples)} samples and q > 0;"
+        why = (f"{fit.bins_used} bin(s) above the surface with >= {_min_samples(fit)} samples and q > 0;"
                f" {_no_layer(res)}, nothing to fit{creep}")
         return _row("12", q, np.nan, np.nan, "mm", "no fit", UNSURE, why)
-    lam, q0 = fit["lambda_m"], fit["q0"]
-    lam_v, lam_s = float(lam["value"]), 0.5 * (float(lam["p84"]) - float(lam["p16"]))
-    q0_v, q0_s = float(q0["value"]), 0.5 * (float(q0["p84"]) - float(q0["p16"]))
-    sel = fit_mask(b["height_lower_m"], n, fit.get("min_samples", Options().min_fit_samples)) & (qv > 0)
+    lam, q0 = fit.lambda_m, fit.q0
+    lam_v, lam_s = float(lam.value), 0.5 * (float(lam.p84) - float(lam.p16))
+    q0_v, q0_s = float(q0.value), 0.5 * (float(q0.p84) - float(q0.p16))
+    sel = fit_mask(b.height_lower_m, n, _min_samples(fit)) & (qv > 0)
     y, yhat, w = np.log(qv[sel]), math.log(q0_v) - h[sel] / lam_v, n[sel]
     r2 = 1.0 - float(np.sum(w * (y - yhat) ** 2) / np.sum(w * (y - np.average(y, weights=w)) ** 2))
     rel = lam_s / lam_v
     v_fit = NO if r2 < FIT_R2_MIN else (YES if rel <= LAMBDA_REL_ERR_MAX else UNSURE)
     why = (f"lambda {_pm(lam_v * MM, lam_s * MM, 'mm')} ({_g(rel * 100, 2)} %, limit {_g(LAMBDA_REL_ERR_MAX * 100, 2)} %),"
            f" R² {r2:.3f} over {int(sel.sum())} bins")
-    if fit.get("note"):
+    if fit.note:
         v_fit = UNSURE
-        why += f"; {fit['note']}"
+        why += f"; {fit.note}"
     bed = np.nonzero((up <= 0) & (n >= MIN_BIN_SAMPLES))[0]
     if bed.size == 0:
         v_creep = UNSURE
@@ -476,7 +485,7 @@ def fig12(res: dict) -> SeedFinding:
                 _all(v_fit, v_creep), why)
 
 
-def evaluate(res: dict, diameter_m: float, res_short: Optional[dict] = None) -> list[SeedFinding]:
+def evaluate(res: Analysis, diameter_m: float, res_short: Optional[Analysis] = None) -> list[SeedFinding]:
     """Every finding of PHYSICS.md section 6 against one analysis (``stats.analyse``'s result)."""
     return [fig3(res, diameter_m), fig4(res), fig5(res), fig6(res), fig7(res), fig8(res),
             fig9_10(res, res_short), fig12(res)]
@@ -490,27 +499,26 @@ def _cell(text: str) -> str:
     return str(text).replace("|", "\\|").replace("\n", " ")
 
 
-def markdown(findings: list[SeedFinding], res: dict, name: str = "") -> str:
+def markdown(findings: list[SeedFinding], res: Analysis, name: str = "") -> str:
     """The table as Markdown, headed by the window and the uncertainty convention."""
-    w, blk = res["window"], res["blocks"]
+    w, blk = res.window, res.blocks
     lines = [
         f"# Seed findings checked{f' on run `{name}`' if name else ''}",
         "",
-        f"Window {_g(w['t0_s'], 4)} to {_g(w['t1_s'], 4)} s ({w['source']}), {w['snapshots']} snapshots,"
-        f" {blk['count']} bootstrap blocks. ± is half the 16-84 % bootstrap band; a verdict needs"
+        f"Window {_g(w.t0_s, 4)} to {_g(w.t1_s, 4)} s ({w.source}), {w.snapshots} snapshots,"
+        f" {blk.count} bootstrap blocks. ± is half the 16-84 % bootstrap band; a verdict needs"
         f" {Z_SIGNIFICANT:g} sigma; thresholds are the named constants of orchestrator/report/findings.py.",
     ]
-    if blk.get("warning"):
-        lines += ["", f"Bootstrap warning: {blk['warning']}."]
-    wind = (res.get("gas") or {}).get("log_law")
+    if blk.warning:
+        lines += ["", f"Bootstrap warning: {blk.warning}."]
+    wind = res.gas.log_law
     if wind:
-        us = wind["u_star_m_s"]["value"]
-        imp = wind.get("imposed_u_star_m_s")
-        kappa = wind.get("kappa")
-        kap = (f"kappa = {float(kappa):.4g} from {wind.get('kappa_source', 'the gas closure')}" if kappa is not None
-               else "kappa not recorded")
+        us = wind.u_star_m_s.value
+        imp = wind.imposed_u_star_m_s
+        kappa = wind.kappa
+        kap = f"kappa = {float(kappa):.4g} from {wind.kappa_source}" if kappa is not None else "kappa not recorded"
         lines += ["", f"Wind above the bed as a log law: u* {_g(us)} m/s"
-                      f"{f' (imposed {_g(imp)} m/s)' if imp is not None else ''}, z0 {_g(wind['z0_m']['value'] * MM)} mm;"
+                      f"{f' (imposed {_g(imp)} m/s)' if imp is not None else ''}, z0 {_g(wind.z0_m.value * MM)} mm;"
                       f" {kap}."]
     lines += ["", "| fig | finding | measured | ours | holds | why |", "|---|---|---|---|---|---|"]
     for f in findings:
@@ -518,7 +526,7 @@ def markdown(findings: list[SeedFinding], res: dict, name: str = "") -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_findings(findings: list[SeedFinding], res: dict, out: Path, name: str = "") -> list[str]:
+def write_findings(findings: list[SeedFinding], res: Analysis, out: Path, name: str = "") -> list[str]:
     """findings.csv and findings.md into ``out``; returns their names."""
     out = Path(out)
     with open(out / "findings.csv", "w", newline="") as fh:
@@ -534,7 +542,7 @@ def as_rows(findings: list[SeedFinding]) -> list[dict]:
     return [asdict(f) for f in findings]
 
 
-def from_store(report_dir: Path) -> tuple[list[SeedFinding], dict, str]:
+def from_store(report_dir: Path) -> tuple[list[SeedFinding], Analysis, str]:
     """(findings, main result, scene name) from an existing ``stats.h5``, without re-reading the run."""
     path = Path(report_dir) / RunDir.STATS_H5
     if not path.is_file():
@@ -542,8 +550,8 @@ def from_store(report_dir: Path) -> tuple[list[SeedFinding], dict, str]:
     with h5py.File(path, "r") as h5:
         if "results/main" not in h5:
             raise ResultReadError(f"{path}: holds no analysis (results/main); run `sandstorm report` first")
-        res = read_results(h5, "results/main")
-        short = read_results(h5, "results/short") if "results/short" in h5 else None
+        res = Analysis.from_dict(read_results(h5, "results/main"))
+        short = Analysis.from_dict(read_results(h5, "results/short")) if "results/short" in h5 else None
         diameter_m = float(h5["grid"].attrs["diameter_m"])
         name = h5.attrs.get("scene.name", "")
     return evaluate(res, diameter_m, short), res, str(name)

@@ -7,14 +7,16 @@ from pathlib import Path
 
 import numpy as np
 
+from ..stats.results import Analysis, Band
+
 BAND_KEYS = ("p2_5", "p16", "p84", "p97_5", "std")
 
 
-def _columns(prefix: str, prof: dict) -> dict[str, np.ndarray]:
-    unit = prof.get("unit", "")
-    out = {f"{prefix} [{unit}]": np.asarray(prof["value"], dtype=float)}
+def _columns(prefix: str, prof: Band) -> dict[str, np.ndarray]:
+    unit = prof.unit if prof.unit is not None else ""
+    out = {f"{prefix} [{unit}]": np.asarray(prof.value, dtype=float)}
     for k in BAND_KEYS:
-        out[f"{prefix}_{k}"] = np.asarray(prof[k], dtype=float)
+        out[f"{prefix}_{k}"] = np.asarray(getattr(prof, k), dtype=float)
     return out
 
 
@@ -31,39 +33,34 @@ def write_csv(path: Path, columns: dict[str, np.ndarray]) -> None:
     tmp.replace(path)
 
 
-def write_tables(res: dict, out: Path, tag: str = "") -> list[str]:
+def write_tables(res: Analysis, out: Path, tag: str = "") -> list[str]:
     """Write the CSV files of one analysis; returns their names."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     written = []
-    for name, b in res["binnings"].items():
-        cols = {
-            "height_m": np.asarray(b["height_m"]), "y_lower_m": np.asarray(b["lower_m"]),
-            "y_upper_m": np.asarray(b["upper_m"]),
-        }
-        for key, prof in b["profiles"].items():
+    for name, b in res.binnings.items():
+        cols = {"height_m": np.asarray(b.height_m), "y_lower_m": np.asarray(b.lower_m), "y_upper_m": np.asarray(b.upper_m)}
+        for key, prof in b.profiles.items():
             cols.update(_columns(key, prof))
         fname = f"profiles_{name}{tag}.csv"
         write_csv(out / fname, cols)
         written.append(fname)
-    if "levels" in res:
-        lv = res["levels"]
-        cols = {"height_m": np.asarray(lv["height_m"]), "y_m": np.asarray(lv["y_m"]),
-                "selected_contacts": np.asarray(lv["samples"])}
-        cols.update(_columns("collision_stress", lv["collision_stress"]))
+    if res.levels is not None:
+        lv = res.levels
+        cols = {"height_m": np.asarray(lv.height_m), "y_m": np.asarray(lv.y_m), "selected_contacts": np.asarray(lv.samples)}
+        cols.update(_columns("collision_stress", lv.collision_stress))
         fname = f"collision_levels{tag}.csv"
         write_csv(out / fname, cols)
         written.append(fname)
-    g = res["gas"]
-    if g["present"]:
-        cols = {"height_m": np.asarray(g["height_faces_m"]), "y_m": np.asarray(g["y_faces_m"])}
-        cols.update(_columns("air_stress", g["air_stress"]))
+    g = res.gas
+    if g.present:
+        cols = {"height_m": np.asarray(g.height_faces_m), "y_m": np.asarray(g.y_faces_m)}
+        cols.update(_columns("air_stress", g.air_stress))
         fname = f"air_stress_faces{tag}.csv"
         write_csv(out / fname, cols)
         written.append(fname)
-    s = res["series"]
+    s = res.series
     fname = f"series{tag}.csv"
-    write_csv(out / fname, {"time_s": np.asarray(s["time_s"]), "Q_kg_m_s": np.asarray(s["Q"]),
-                            "y_cm_m": np.asarray(s["y_cm"])})
+    write_csv(out / fname, {"time_s": np.asarray(s.time_s), "Q_kg_m_s": np.asarray(s.Q), "y_cm_m": np.asarray(s.y_cm)})
     written.append(fname)
     return written

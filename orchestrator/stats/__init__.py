@@ -16,10 +16,13 @@ One concept per module:
     balance      air + Reynolds + collision stress against the imposed top stress
     rundata      what a run directory holds (scene, snapshots, contacts, gas times)
     store        the HDF5 store of samples and results
+    record       frozen records and their nested-dict form (the store's)
+    results      the analysis result: Analysis and its parts
     pipeline     the reading pass and the analysis pass
 """
 
 from .pipeline import Options, analyse, sample_run
+from .results import Analysis
 from .rundata import RunData, load_run
 
-__all__ = ["Options", "RunData", "analyse", "load_run", "sample_run"]
+__all__ = ["Analysis", "Options", "RunData", "analyse", "load_run", "sample_run"]

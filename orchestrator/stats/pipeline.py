@@ -8,7 +8,8 @@
    window into bootstrap blocks and reads the stored rows back a chunk at a
    time into per-block sums for each binning. Point estimates use all blocks;
    bootstrap replicates re-weight the blocks. Memory is set by the number of
-   blocks and bins, not by the number of snapshots.
+   blocks and bins, not by the number of snapshots. The result is an
+   :class:`~orchestrator.stats.results.Analysis`.
 """
 
 from __future__ import annotations
@@ -31,6 +32,9 @@ from .loglaw import fit_log_law, fit_log_law_many
 from .bootstrap import bands, make_blocks, replicate_weights
 from .collisions import collision_level_sums, contact_counts
 from .grid import BaseGrid, Binning, base_grid, equal_binning, fine_binning
+from .results import (UNITS, Analysis, BalanceRange, Band, BinningResult, Bootstrap, Gas, Levels, LogLaw, Profiles,
+                      Series, Steady, SteadySignal, TransportFit, Window)
+from .record import frozen_mapping
 from .reynolds import bulk_density, reynolds_stress
 from .rundata import RunData
 from .sampling import MOMENTS, K, snapshot_sums
@@ -165,15 +169,6 @@ def _profile_stats(S, ns, nc, mid, cf, cc, air_c, vol_bin, area):
     return out
 
 
-UNITS = {
-    "samples": "1", "number_density": "1/m3", "solid_fraction": "1", "u_mean": "m/s", "v_mean": "m/s",
-    "uu": "m2/s2", "vv": "m2/s2", "uv": "m2/s2", "C": "1", "rho_m": "kg/m3", "reynolds_stress": "Pa",
-    "q": "kg/(m2 s)", "collision_frequency": "contacts per bin per snapshot", "collision_stress": "Pa",
-    "collision_samples": "contacts", "air_stress": "Pa", "air_plus_reynolds": "Pa", "total_stress": "Pa",
-    "reynolds_plus_collision": "Pa",
-}
-
-
 def _interp_rows(x_new: np.ndarray, x: np.ndarray, rows: np.ndarray) -> np.ndarray:
     """np.interp of every row of ``rows`` (R, n) at x_new (clamped at the ends)."""
     j = np.clip(np.searchsorted(x, x_new) - 1, 0, x.size - 2)
@@ -182,7 +177,7 @@ def _interp_rows(x_new: np.ndarray, x: np.ndarray, rows: np.ndarray) -> np.ndarr
 
 
 @dataclass(frozen=True)
-class Series:
+class StoreSeries:
     """The per-snapshot series of the store: time, transport rate Q, mean height, contacts present."""
 
     t: np.ndarray
@@ -192,7 +187,7 @@ class Series:
 
 
 @dataclass(frozen=True)
-class Window:
+class WindowChoice:
     """The time window the statistics average over, and the steady-state detection behind it."""
 
     t0: float
@@ -229,7 +224,7 @@ class Accumulated:
 
 
 def analyse(store_path: Path, run: RunData, window: Optional[Sequence[float]] = None, opts: Options = Options(),
-            binnings: Optional[Sequence[int]] = None, fine: bool = True) -> dict:
+            binnings: Optional[Sequence[int]] = None, fine: bool = True) -> Analysis:
     """The statistics of a sampled run: choose the window, accumulate per block, assemble the result."""
     with h5py.File(store_path, "r") as h5:
         gattrs = h5["grid"].attrs
@@ -240,11 +235,11 @@ def analyse(store_path: Path, run: RunData, window: Optional[Sequence[float]] = 
     return assemble(run, grid, series, win, sums, opts, fine)
 
 
-def read_series(s, area: float) -> Series:
-    return Series(t=s["time_s"][:], Q=s["flux_total"][:] / area, ycm=s["y_mean"][:], has_c=s["has_contacts"][:] > 0)
+def read_series(s, area: float) -> StoreSeries:
+    return StoreSeries(t=s["time_s"][:], Q=s["flux_total"][:] / area, ycm=s["y_mean"][:], has_c=s["has_contacts"][:] > 0)
 
 
-def choose_window(series: Series, window: Optional[Sequence[float]] = None) -> Window:
+def choose_window(series: StoreSeries, window: Optional[Sequence[float]] = None) -> WindowChoice:
     """The given window, else from the detected steady state, else the last half of the run."""
     t, Q, ycm = series.t, series.Q, series.ycm
     st_q = detect_steady(t, Q, "Q")
@@ -269,10 +264,10 @@ def choose_window(series: Series, window: Optional[Sequence[float]] = None) -> W
             f"window [{t0:g}, {t1:g}] s holds {rows.size} particle snapshot(s); at least 2 are needed"
             f" (snapshots span {t[0]:g} to {t[-1]:g} s)"
         )
-    return Window(t0, t1, window_source, rows, eps, st_q, st_y, t_ss, reached)
+    return WindowChoice(t0, t1, window_source, rows, eps, st_q, st_y, t_ss, reached)
 
 
-def accumulate(h5, grid: BaseGrid, series: Series, win: Window, run: RunData, opts: Options,
+def accumulate(h5, grid: BaseGrid, series: StoreSeries, win: WindowChoice, run: RunData, opts: Options,
                binnings: Optional[Sequence[int]], fine: bool) -> Accumulated:
     """Bootstrap blocks of the window, the bed surface, and every stored row summed per block."""
     sc = run.scene
@@ -355,8 +350,8 @@ def accumulate(h5, grid: BaseGrid, series: Series, win: Window, run: RunData, op
     return Accumulated(blocks, nblocks, tau, dt, surface, ns_b, nc_b, q_b, acc, lev_f, lev_c, nlev, gas)
 
 
-def assemble(run: RunData, grid: BaseGrid, series: Series, win: Window, sums: Accumulated, opts: Options,
-             fine: bool) -> dict:
+def assemble(run: RunData, grid: BaseGrid, series: StoreSeries, win: WindowChoice, sums: Accumulated, opts: Options,
+             fine: bool) -> Analysis:
     """Point estimates from all blocks and bootstrap bands from re-weighted blocks, as one result."""
     sc = run.scene
     d = sc.particles.diameter_m
@@ -397,25 +392,19 @@ def assemble(run: RunData, grid: BaseGrid, series: Series, win: Window, sums: Ac
         for c in range(0, weights.shape[0], opts.chunk_replicates):
             yield weights[c:c + opts.chunk_replicates]
 
-    result: dict = {
-        "window": {"t0_s": t0, "t1_s": t1, "source": window_source, "snapshots": int(rows.size),
-                   "contact_snapshots": int(has_c[rows].sum()), "gas_times": int(gas["times"]) if gas else 0},
-        "steady": {"time_s": t_ss, "reached": bool(reached), "Q": st_q.as_dict(), "y_cm": st_y.as_dict(),
-                   "method": st_q.as_dict()["method"]},
-        "blocks": {"length_snapshots": blocks.length, "count": nblocks, "correlation_time_s": tau,
-                   "snapshot_interval_s": dt, "replicates": int(weights.shape[0]) if nblocks > 1 else 0,
-                   "warning": blocks.warning, "method": "non-overlapping block bootstrap over time"},
-        "surface": {"height_m": y_s, "bulk_solid_fraction": surface.bulk_solid_fraction, "method": surface.method,
-                    "profile_centres_m": surface.profile_centres_m,
-                    "profile_solid_fraction": surface.profile_solid_fraction},
-        "series": {"time_s": t, "Q": Q, "y_cm": ycm},
-        "binnings": {},
-    }
+    window_rec = Window(t0_s=t0, t1_s=t1, source=window_source, snapshots=int(rows.size),
+                        contact_snapshots=int(has_c[rows].sum()), gas_times=int(gas["times"]) if gas else 0)
+    steady = Steady(time_s=t_ss, reached=bool(reached), Q=SteadySignal.from_dict(st_q.as_dict()),
+                    y_cm=SteadySignal.from_dict(st_y.as_dict()), method=st_q.as_dict()["method"])
+    boot = Bootstrap(length_snapshots=blocks.length, count=nblocks, correlation_time_s=tau, snapshot_interval_s=dt,
+                     replicates=int(weights.shape[0]) if nblocks > 1 else 0, warning=blocks.warning,
+                     method="non-overlapping block bootstrap over time")
     q_rep = _weighted(weights, q_b) / _weighted(weights, ns_b)
-    result["Q_mean"] = {"value": float(Q[rows].mean()), "unit": "kg/(m s)", **_scalar_bands(q_rep)}
+    q_mean = _scalar_band(float(Q[rows].mean()), q_rep, "kg/(m s)")
 
     main = f"bins{opts.bins}"
     fit_out = None
+    binning_recs: dict[str, BinningResult] = {}
     for name, a in acc.items():
         point = binning_stats(a, point_w)
         reps: dict[str, list] = {k: [] for k in point}
@@ -424,51 +413,49 @@ def assemble(run: RunData, grid: BaseGrid, series: Series, win: Window, sums: Ac
             st = binning_stats(a, w)
             for k, v in st.items():
                 reps[k].append(v)
-        entry = {
-            "label": a.b.label,
-            "lower_m": a.b.lower_m, "upper_m": a.b.upper_m, "centre_m": a.b.centre_m,
-            "height_m": a.b.centre_m - y_s, "height_lower_m": a.b.lower_m - y_s,
-            "bin_volume_m3": lx * a.b.width_m * depth,
-            "profiles": {},
-        }
+        height_m, height_lower_m = a.b.centre_m - y_s, a.b.lower_m - y_s
+        profiles = {}
         for k, v in point.items():
             r = np.concatenate(reps[k], axis=0)
-            entry["profiles"][k] = {"value": v[0], "unit": UNITS[k], **bands(r)}
+            profiles[k] = Band(v[0], UNITS[k], **bands(r))
             reps[k] = r
         # exponential fit of q on the main binning
         if name == main:
-            mask = fit_mask(entry["height_lower_m"], point["samples"][0], opts.min_fit_samples)
-            f0 = fit_exponential(entry["height_m"], point["q"][0], point["samples"][0], mask)
+            mask = fit_mask(height_lower_m, point["samples"][0], opts.min_fit_samples)
+            f0 = fit_exponential(height_m, point["q"][0], point["samples"][0], mask)
             for r in range(reps["q"].shape[0]):
-                fr = fit_exponential(entry["height_m"], reps["q"][r], reps["samples"][r], mask)
+                fr = fit_exponential(height_m, reps["q"][r], reps["samples"][r], mask)
                 fits.append((fr.q0, fr.lam_m))
             fits = np.asarray(fits) if fits else np.full((1, 2), np.nan)
-            fit_out = {
-                "binning": name,
-                "q0": {"value": f0.q0, "unit": "kg/(m2 s)", **_scalar_bands(fits[:, 0])},
-                "lambda_m": {"value": f0.lam_m, "unit": "m", **_scalar_bands(fits[:, 1])},
-                "bins_used": f0.bins_used, "h_min_m": f0.h_min_m, "h_max_m": f0.h_max_m,
-                "replicates_failed": int(np.sum(~np.isfinite(fits[:, 1]))),
-                "method": "weighted least squares of ln q on h over bins with lower edge above the surface,"
-                          f" >= {opts.min_fit_samples} samples and q > 0 (weights: sample counts)",
-                "ok": bool(f0.ok),
-                "min_samples": int(opts.min_fit_samples),
-            }
+            fit_out = dict(
+                binning=name,
+                q0=_scalar_band(f0.q0, fits[:, 0], "kg/(m2 s)"),
+                lambda_m=_scalar_band(f0.lam_m, fits[:, 1], "m"),
+                bins_used=f0.bins_used, h_min_m=f0.h_min_m, h_max_m=f0.h_max_m,
+                replicates_failed=int(np.sum(~np.isfinite(fits[:, 1]))),
+                method="weighted least squares of ln q on h over bins with lower edge above the surface,"
+                       f" >= {opts.min_fit_samples} samples and q > 0 (weights: sample counts)",
+                ok=bool(f0.ok),
+                min_samples=int(opts.min_fit_samples),
+            )
         # stress balance
+        balance = None
         if imposed is not None and "total_stress" in point:
-            ranges = bal.balance_ranges(entry["centre_m"], entry["height_m"], d)
+            ranges = bal.balance_ranges(a.b.centre_m, height_m, d)
             bsum = {}
             for rname, mask in ranges.items():
                 mx0, rms0 = bal.residual_summary(point["total_stress"], imposed, mask)
                 mx, rms = bal.residual_summary(reps["total_stress"], imposed, mask)
-                bsum[rname] = {"max_abs_pa": {"value": float(mx0[0]), **_scalar_bands(mx)},
-                               "rms_pa": {"value": float(rms0[0]), **_scalar_bands(rms)},
-                               "bins": int(np.sum(mask))}
-            entry["balance"] = bsum
-            entry["profiles"]["residual"] = {
-                "value": point["total_stress"][0] - imposed, "unit": "Pa", **bands(reps["total_stress"] - imposed)}
-        result["binnings"][name] = entry
+                bsum[rname] = BalanceRange(_scalar_band(float(mx0[0]), mx), _scalar_band(float(rms0[0]), rms),
+                                           int(np.sum(mask)))
+            balance = frozen_mapping(bsum)
+            profiles["residual"] = Band(point["total_stress"][0] - imposed, "Pa", **bands(reps["total_stress"] - imposed))
+        binning_recs[name] = BinningResult(
+            label=a.b.label, lower_m=a.b.lower_m, upper_m=a.b.upper_m, centre_m=a.b.centre_m,
+            height_m=height_m, height_lower_m=height_lower_m, bin_volume_m3=lx * a.b.width_m * depth,
+            profiles=Profiles(**profiles), balance=balance)
 
+    levels_rec = None
     if fine:
         with np.errstate(invalid="ignore", divide="ignore"):
             ncp = nc_b.sum()
@@ -477,35 +464,35 @@ def assemble(run: RunData, grid: BaseGrid, series: Series, win: Window, sums: Ac
             for w in chunks():
                 lev_reps.append(_weighted(w, lev_f) / (_weighted(w, nc_b)[:, None] * area))
         levels = np.arange(nlev) * grid.width_m
-        result["levels"] = {
-            "y_m": levels, "height_m": levels - y_s, "samples": lev_c.sum(axis=0),
-            "collision_stress": {"value": lev_point, "unit": "Pa", **bands(np.concatenate(lev_reps, axis=0))},
-        }
+        levels_rec = Levels(y_m=levels, height_m=levels - y_s, samples=lev_c.sum(axis=0),
+                            collision_stress=Band(lev_point, "Pa", **bands(np.concatenate(lev_reps, axis=0))))
 
     if gas is not None:
         tau_p, u_p = gas_mean(point_w)
         tau_r = np.concatenate([gas_mean(w)[0] for w in chunks()], axis=0)
         u_r = np.concatenate([gas_mean(w)[1] for w in chunks()], axis=0)
-        result["gas"] = {
-            "present": True, "times": int(gas["times"]),
-            "viscosity_source": gas["viscosity_source"], "alpha_source": gas["alpha_source"],
-            "y_faces_m": gas["y_faces"], "height_faces_m": gas["y_faces"] - y_s,
-            "y_centres_m": gas["y_centres"], "height_centres_m": gas["y_centres"] - y_s,
-            "air_stress": {"value": tau_p[0], "unit": "Pa", **bands(tau_r)},
-            "u_mean": {"value": u_p[0], "unit": "m/s", **bands(u_r)},
-            "imposed_pa": imposed,
-            "log_law": _log_law(sc, gas["y_centres"], u_p[0], u_r, y_s),
-        }
+        gas_rec = Gas(
+            present=True, times=int(gas["times"]),
+            viscosity_source=gas["viscosity_source"], alpha_source=gas["alpha_source"],
+            y_faces_m=gas["y_faces"], height_faces_m=gas["y_faces"] - y_s,
+            y_centres_m=gas["y_centres"], height_centres_m=gas["y_centres"] - y_s,
+            air_stress=Band(tau_p[0], "Pa", **bands(tau_r)),
+            u_mean=Band(u_p[0], "m/s", **bands(u_r)),
+            imposed_pa=imposed,
+            log_law=_log_law(sc, gas["y_centres"], u_p[0], u_r, y_s),
+        )
     else:
         reason = run.gas_reason or "no gas time directory inside the window"
-        result["gas"] = {"present": False, "reason": reason, "imposed_pa": imposed}
+        gas_rec = Gas(present=False, reason=reason, imposed_pa=imposed)
+    fit_rec = None
     if fit_out is not None:
-        q_sig = result["Q_mean"]
-        if not (q_sig["p2_5"] > 0):
+        if not (q_mean.p2_5 > 0):
             fit_out["note"] = ("mean Q is not positive beyond its 95 % band: there is no significant transport,"
                                " the fit describes noise")
-        result["fit"] = fit_out
-    return result
+        fit_rec = TransportFit(**fit_out)
+    return Analysis(window=window_rec, steady=steady, blocks=boot, surface=surface,
+                    series=Series(time_s=t, Q=Q, y_cm=ycm), binnings=binning_recs, Q_mean=q_mean,
+                    levels=levels_rec, gas=gas_rec, fit=fit_rec)
 
 
 def log_law_kappa_for(turbulence: str) -> tuple[float, str]:
@@ -517,7 +504,7 @@ def log_law_kappa_for(turbulence: str) -> tuple[float, str]:
                                    " (the clear-air value), so u* is only indicative")
 
 
-def _log_law(sc, y_centres: np.ndarray, u_point: np.ndarray, u_reps: np.ndarray, y_s: float) -> dict:
+def _log_law(sc, y_centres: np.ndarray, u_point: np.ndarray, u_reps: np.ndarray, y_s: float) -> LogLaw:
     """The window-mean wind above the bed as a log law, with bootstrap bands (stats.loglaw)."""
     d, height = sc.particles.diameter_m, sc.domain.height_y_m
     lower, upper, depth = max(LOG_LAW_LOWER_D * d, 1e-3), LOG_LAW_UPPER * height, LOG_LAW_DEPTH * height
@@ -526,22 +513,23 @@ def _log_law(sc, y_centres: np.ndarray, u_point: np.ndarray, u_reps: np.ndarray,
     f0 = fit_log_law(y_centres, u_point, y_s, lower, upper, depth, kappa=kappa)
     (us_r, z0_r, dep_r, _), _, _ = fit_log_law_many(y_centres, u_reps, y_s, lower, upper, depth, kappa=kappa)
     imposed = sc.gas.shear_stress_pa
-    return {
-        "u_star_m_s": {"value": f0.u_star_m_s, "unit": "m/s", **_scalar_bands(us_r)},
-        "z0_m": {"value": f0.z0_m, "unit": "m", **_scalar_bands(z0_r)},
-        "origin_depth_m": {"value": f0.origin_depth_m, "unit": "m", **_scalar_bands(dep_r)},
-        "rms_m_s": f0.rms_m_s, "rows": f0.rows, "y_min_m": f0.y_min_m, "y_max_m": f0.y_max_m,
-        "imposed_u_star_m_s": float(np.sqrt(imposed / sc.gas.density_kg_m3)) if imposed is not None else None,
-        "nikuradse_z0_m": d / 30.0,
-        "kappa": kappa,
-        "kappa_source": kappa_source,
-        "turbulence": turbulence,
-        "method": f"U = (u*/kappa) ln((y - y0)/z0), kappa = {kappa:.4g} from {kappa_source}; least squares over the"
-                  f" gas rows from {lower * 1e3:.3g} mm above the surface to {upper * 1e3:.3g} mm; y0 scanned from"
-                  f" the surface down {depth * 1e3:.3g} mm",
-    }
+    return LogLaw(
+        u_star_m_s=_scalar_band(f0.u_star_m_s, us_r, "m/s"),
+        z0_m=_scalar_band(f0.z0_m, z0_r, "m"),
+        origin_depth_m=_scalar_band(f0.origin_depth_m, dep_r, "m"),
+        rms_m_s=f0.rms_m_s, rows=f0.rows, y_min_m=f0.y_min_m, y_max_m=f0.y_max_m,
+        imposed_u_star_m_s=float(np.sqrt(imposed / sc.gas.density_kg_m3)) if imposed is not None else None,
+        nikuradse_z0_m=d / 30.0,
+        kappa=kappa,
+        kappa_source=kappa_source,
+        turbulence=turbulence,
+        method=f"U = (u*/kappa) ln((y - y0)/z0), kappa = {kappa:.4g} from {kappa_source}; least squares over the"
+               f" gas rows from {lower * 1e3:.3g} mm above the surface to {upper * 1e3:.3g} mm; y0 scanned from"
+               f" the surface down {depth * 1e3:.3g} mm",
+    )
 
 
-def _scalar_bands(x: np.ndarray) -> dict:
-    b = bands(np.asarray(x, dtype=float)[:, None])
-    return {k: float(v[0]) for k, v in b.items()}
+def _scalar_band(value: float, reps: np.ndarray, unit: Optional[str] = None) -> Band:
+    """A number with the bands of its replicates (unit None: the dict form has no unit)."""
+    b = bands(np.asarray(reps, dtype=float)[:, None])
+    return Band(value, unit, **{k: float(v[0]) for k, v in b.items()})

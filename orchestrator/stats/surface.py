@@ -22,15 +22,26 @@ import numpy as np
 
 from ..bed import bulk_solid_fraction
 from .grid import BaseGrid
+from .record import Record
 
 
 @dataclass(frozen=True)
-class Surface:
+class Surface(Record):
+    """The bed surface of a window and the packing profile it was found from."""
+
     height_m: float
+    """y_s above the bottom, m"""
     bulk_solid_fraction: float
+    """the bed's bulk solid fraction (1)"""
     profile_centres_m: np.ndarray
+    """centres of the profile's bins (one diameter tall) above the bottom, m"""
     profile_solid_fraction: np.ndarray
+    """window-mean solid fraction of those bins (1)"""
     method: str = "half of the bulk solid fraction (window average, bins one diameter tall)"
+
+    def to_dict(self) -> dict:
+        return {"height_m": self.height_m, "bulk_solid_fraction": self.bulk_solid_fraction, "method": self.method,
+                "profile_centres_m": self.profile_centres_m, "profile_solid_fraction": self.profile_solid_fraction}
 
 
 def find_surface(grid: BaseGrid, volume_sums: np.ndarray, snapshots: int, length_x_m: float, depth_m: float,

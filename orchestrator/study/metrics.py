@@ -29,8 +29,9 @@ from typing import Optional
 import numpy as np
 
 from ..rundir import RunDir
-from ..stats import Options, analyse, load_run, sample_run
+from ..stats import Analysis, Options, analyse, load_run, sample_run
 from ..stats.pipeline import grid_for
+from ..stats.results import Band
 from ..stats.steady import integrated_correlation_time
 
 NEAR_BED_DIAMETERS = 2.0
@@ -89,69 +90,69 @@ def read_transport(run_dir: Path) -> Optional[tuple[np.ndarray, np.ndarray]]:
     return a[:, 0], a[:, 1]
 
 
-def _sig(entry: dict) -> float:
-    return float(entry.get("std", math.nan))
+def _sig(entry: Band) -> float:
+    return float(entry.std)
 
 
-def lambda_estimate(res: dict) -> Estimate:
-    fit = res.get("fit")
+def lambda_estimate(res: Analysis) -> Estimate:
+    fit = res.fit
     if fit is None:
         return missing("no fit")
-    lam = fit["lambda_m"]
-    if fit["ok"]:
-        return Estimate(float(lam["value"]), _sig(lam))
-    return missing(f"only {fit['bins_used']} bins above the bed surface hold grains with q > 0 (3 needed):"
+    lam = fit.lambda_m
+    if fit.ok:
+        return Estimate(float(lam.value), _sig(lam))
+    return missing(f"only {fit.bins_used} bins above the bed surface hold grains with q > 0 (3 needed):"
                    " no saltation layer to fit (sheet flow)")
 
 
-def near_bed_velocity(res: dict, diameter_m: float) -> Estimate:
-    fine = res["binnings"].get("fine")
+def near_bed_velocity(res: Analysis, diameter_m: float) -> Estimate:
+    fine = res.binnings.get("fine")
     if fine is None:
         return missing("no fine binning")
-    lo = np.asarray(fine["height_lower_m"])
-    hi = lo + (np.asarray(fine["upper_m"]) - np.asarray(fine["lower_m"]))
-    u = fine["profiles"]["u_mean"]
-    n = np.asarray(fine["profiles"]["samples"]["value"], dtype=float)
-    sel = (lo >= -1e-12) & (hi <= NEAR_BED_DIAMETERS * diameter_m + 1e-12) & (n > 0) & np.isfinite(u["value"])
+    lo = np.asarray(fine.height_lower_m)
+    hi = lo + (np.asarray(fine.upper_m) - np.asarray(fine.lower_m))
+    u = fine.profiles.u_mean
+    n = np.asarray(fine.profiles.samples.value, dtype=float)
+    sel = (lo >= -1e-12) & (hi <= NEAR_BED_DIAMETERS * diameter_m + 1e-12) & (n > 0) & np.isfinite(u.value)
     if not sel.any():
         return missing(f"no grains within {NEAR_BED_DIAMETERS:g} d above the bed surface")
     w = n[sel] / n[sel].sum()
-    return Estimate(float(np.sum(w * np.asarray(u["value"])[sel])), float(np.nansum(w * np.asarray(u["std"])[sel])))
+    return Estimate(float(np.sum(w * np.asarray(u.value)[sel])), float(np.nansum(w * np.asarray(u.std)[sel])))
 
 
-def bed_collision_stress(res: dict, diameter_m: float) -> Estimate:
-    lev = res.get("levels")
+def bed_collision_stress(res: Analysis, diameter_m: float) -> Estimate:
+    lev = res.levels
     if lev is None:
         return missing("no collision levels")
-    h = np.asarray(lev["height_m"])
-    y = np.asarray(lev["y_m"])
-    cs = lev["collision_stress"]
-    v = np.asarray(cs["value"], dtype=float)
+    h = np.asarray(lev.height_m)
+    y = np.asarray(lev.y_m)
+    cs = lev.collision_stress
+    v = np.asarray(cs.value, dtype=float)
     sel = (h <= 0) & (y >= diameter_m) & np.isfinite(v)
     if not sel.any():
-        reason = "no contact snapshots in the window" if res["window"]["contact_snapshots"] == 0 else \
+        reason = "no contact snapshots in the window" if res.window.contact_snapshots == 0 else \
             "the bed is less than one diameter deep"
         return missing(reason)
-    return Estimate(float(v[sel].mean()), float(np.nanmean(np.asarray(cs["std"], dtype=float)[sel])))
+    return Estimate(float(v[sel].mean()), float(np.nanmean(np.asarray(cs.std, dtype=float)[sel])))
 
 
-def air_stress_at_bed(res: dict) -> Estimate:
-    g = res.get("gas", {})
-    if not g.get("present"):
-        return missing(g.get("reason", "no gas"))
-    h = np.asarray(g["height_faces_m"])
-    tau = g["air_stress"]
-    return Estimate(float(np.interp(0.0, h, tau["value"])), float(np.interp(0.0, h, tau["std"])))
+def air_stress_at_bed(res: Analysis) -> Estimate:
+    g = res.gas
+    if not g.present:
+        return missing(g.reason or "no gas")
+    h = np.asarray(g.height_faces_m)
+    tau = g.air_stress
+    return Estimate(float(np.interp(0.0, h, tau.value)), float(np.interp(0.0, h, tau.std)))
 
 
-def qois(res: dict, transport: Optional[tuple[np.ndarray, np.ndarray]], diameter_m: float) -> dict[str, Estimate]:
+def qois(res: Analysis, transport: Optional[tuple[np.ndarray, np.ndarray]], diameter_m: float) -> dict[str, Estimate]:
     """Every QoI from one analysis result (and the transport series, when there is one)."""
-    t0, t1 = res["window"]["t0_s"], res["window"]["t1_s"]
+    t0, t1 = res.window.t0_s, res.window.t1_s
     if transport is not None:
         q = series_mean(transport[0], transport[1], t0, t1)
     else:
-        qm = res["Q_mean"]
-        q = Estimate(float(qm["value"]), _sig(qm))
+        qm = res.Q_mean
+        q = Estimate(float(qm.value), _sig(qm))
     return {
         "Q_kg_m_s": q,
         "lambda_m": lambda_estimate(res),
@@ -171,6 +172,6 @@ class RunMetrics:
         self.store = sample_run(self.run, store_dir / RunDir.STATS_H5, grid_for(self.run, self.opts))
         self.transport = read_transport(run_dir)
 
-    def at(self, window: tuple[float, float]) -> tuple[dict[str, Estimate], dict]:
+    def at(self, window: tuple[float, float]) -> tuple[dict[str, Estimate], Analysis]:
         res = analyse(self.store, self.run, window, self.opts)
         return qois(res, self.transport, self.run.scene.particles.diameter_m), res

@@ -83,25 +83,25 @@ def loglaw_run(tmp_path_factory):
 
 def test_log_law_gives_the_imposed_stress(loglaw_run):
     g, res, _ = loglaw_run
-    gas = res["gas"]
-    assert gas["present"] and gas["times"] == 10 and gas["alpha_source"].startswith("absent")
-    tau = gas["air_stress"]["value"]
-    far = gas["y_faces_m"] > 5 * (H / 40)
+    gas = res.gas
+    assert gas.present and gas.times == 10 and gas.alpha_source.startswith("absent")
+    tau = gas.air_stress.value
+    far = gas.y_faces_m > 5 * (H / 40)
     # d ln y / dy by differences at the face: error (dy/y)^2/12, < 0.3 % above 5 cells
     np.testing.assert_allclose(tau[far], RHO_F * USTAR**2, rtol=3e-3)
 
 
 def test_stress_balance_closes_for_clear_gas_over_a_resting_bed(loglaw_run):
     _, res, _ = loglaw_run
-    b = res["binnings"]["bins100"]
+    b = res.binnings["bins100"]
     imposed = RHO_F * USTAR**2
-    assert res["gas"]["imposed_pa"] == pytest.approx(imposed)
-    np.testing.assert_array_equal(b["profiles"]["reynolds_stress"]["value"], 0.0)
-    bal = b["balance"]["above_bed"]
+    assert res.gas.imposed_pa == pytest.approx(imposed)
+    np.testing.assert_array_equal(b.profiles.reynolds_stress.value, 0.0)
+    bal = b.balance["above_bed"]
     # below the first gas faces the stress is the clamped value of the first face (10 % off by ln 3): rms small
-    assert bal["rms_pa"]["value"] < 0.03 * imposed
-    assert bal["max_abs_pa"]["value"] < 0.12 * imposed
-    assert np.isfinite(b["profiles"]["residual"]["value"]).all()
+    assert bal.rms_pa.value < 0.03 * imposed
+    assert bal.max_abs_pa.value < 0.12 * imposed
+    assert np.isfinite(b.profiles.residual.value).all()
 
 
 def test_report_of_a_run_with_gas_draws_the_gas_figures(loglaw_run, tmp_path):
@@ -125,12 +125,12 @@ def test_report_of_a_run_with_gas_draws_the_gas_figures(loglaw_run, tmp_path):
 def test_log_law_fit_of_the_window_mean_wind(loglaw_run):
     """The synthetic wind is u*/kappa ln(y / Y0) from y = 0: the fit finds u*, Y0 and its origin at the wall."""
     _, res, _ = loglaw_run
-    fit = res["gas"]["log_law"]
-    y_s = res["surface"]["height_m"]
-    assert fit["u_star_m_s"]["value"] == pytest.approx(USTAR, rel=0.01)
-    assert fit["z0_m"]["value"] == pytest.approx(Y0, rel=0.05)
-    assert fit["origin_depth_m"]["value"] == pytest.approx(y_s, abs=0.05 * y_s)
-    assert fit["imposed_u_star_m_s"] == pytest.approx(USTAR)
-    assert fit["rows"] > 5 and fit["rms_m_s"] < 0.01 * USTAR
-    assert fit["kappa"] == KAPPA and fit["turbulence"] == "k-epsilon"
-    assert "kappa = 0.4327 from the log layer of the 'k-epsilon' closure" in fit["method"]
+    fit = res.gas.log_law
+    y_s = res.surface.height_m
+    assert fit.u_star_m_s.value == pytest.approx(USTAR, rel=0.01)
+    assert fit.z0_m.value == pytest.approx(Y0, rel=0.05)
+    assert fit.origin_depth_m.value == pytest.approx(y_s, abs=0.05 * y_s)
+    assert fit.imposed_u_star_m_s == pytest.approx(USTAR)
+    assert fit.rows > 5 and fit.rms_m_s < 0.01 * USTAR
+    assert fit.kappa == KAPPA and fit.turbulence == "k-epsilon"
+    assert "kappa = 0.4327 from the log layer of the 'k-epsilon' closure" in fit.method

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 
 import h5py
@@ -11,7 +12,7 @@ import pytest
 
 from orchestrator.report import findings as fnd
 from orchestrator.report.cli import main
-from orchestrator.stats import Options, analyse, load_run, sample_run
+from orchestrator.stats import Analysis, Options, analyse, load_run, sample_run
 from orchestrator.stats.pipeline import grid_for
 from orchestrator.stats.store import read_results, write_results
 
@@ -37,8 +38,8 @@ def binning(n, top=H, **profiles):
             "profiles": {"samples": prof(samples), **{k: v if isinstance(v, dict) else prof(v) for k, v in profiles.items()}}}
 
 
-def base_res(**over):
-    """A result with every finding's inputs empty but well formed; tests overwrite what they check."""
+def raw(**over):
+    """A result in its stored form with every finding's inputs empty but well formed; tests overwrite what they check."""
     res = {
         "window": {"t0_s": 1.0, "t1_s": 2.0, "source": "given", "snapshots": 100, "contact_snapshots": 100},
         "blocks": {"count": 10, "warning": ""},
@@ -49,6 +50,11 @@ def base_res(**over):
     }
     res.update(over)
     return res
+
+
+def base_res(**over):
+    """:func:`raw` read as the typed result the findings take."""
+    return Analysis.from_dict(raw(**over))
 
 
 # ------------------------------------------------------------------------------------ verdict logic
@@ -71,7 +77,7 @@ def gas_res(tau_top_pa):
     h = b100["height_m"]
     b100["profiles"]["air_plus_reynolds"] = prof(np.where(h > 0.02, IMPOSED, 12.0), 0.05)
     gas = {"present": True, "imposed_pa": IMPOSED, "height_faces_m": hf, "air_stress": prof(tau, 0.05)}
-    return base_res(gas=gas, binnings={**base_res()["binnings"], "bins100": b100})
+    return base_res(gas=gas, binnings={**raw()["binnings"], "bins100": b100})
 
 
 def test_air_stress_that_reaches_the_imposed_value_holds():
@@ -122,7 +128,7 @@ def test_no_samples_above_the_bed_cannot_tell():
 
 def test_uv_that_rises_then_falls_holds():
     uv = -1e-3 * np.array([0.1, 0.5, 1.0, 2.0, 3.0, 2.0, 1.0, 0.5, 0.3, 0.2])
-    res = base_res(binnings={**base_res()["binnings"], "bins10": binning(10, uv=prof(uv, 1e-5)),
+    res = base_res(binnings={**raw()["binnings"], "bins10": binning(10, uv=prof(uv, 1e-5)),
                              "bins100": binning(100, uv=prof(np.repeat(uv, 10), 1e-5))})
     f = fnd.fig4(res)
     assert f.holds == fnd.YES
@@ -132,27 +138,27 @@ def test_uv_that_rises_then_falls_holds():
 
 def test_uv_largest_at_the_top_does_not_rise_then_fall():
     uv = -1e-3 * np.arange(1, 11, dtype=float)
-    res = base_res(binnings={**base_res()["binnings"], "bins10": binning(10, uv=prof(uv, 1e-5))})
+    res = base_res(binnings={**raw()["binnings"], "bins10": binning(10, uv=prof(uv, 1e-5))})
     assert fnd.fig4(res).holds == fnd.NO
 
 
 def test_C_zero_at_the_bottom_and_growing_holds():
     b = binning(100, C=prof(np.linspace(0.0, 0.8, 100), 0.01))
-    f = fnd.fig5(base_res(binnings={**base_res()["binnings"], "bins100": b}))
+    f = fnd.fig5(base_res(binnings={**raw()["binnings"], "bins100": b}))
     assert f.holds == fnd.YES
     assert f.value == pytest.approx(0.8, rel=0.02)
 
 
 def test_C_constant_and_large_does_not_hold():
     b = binning(100, C=prof(np.full(100, 0.5), 0.01))
-    assert fnd.fig5(base_res(binnings={**base_res()["binnings"], "bins100": b})).holds == fnd.NO
+    assert fnd.fig5(base_res(binnings={**raw()["binnings"], "bins100": b})).holds == fnd.NO
 
 
 def reynolds_res(peak_h_m):
     b = binning(100)
     r = 2.0 * np.exp(-(((b["height_m"] - peak_h_m) / 0.002) ** 2))
     b["profiles"]["reynolds_stress"] = prof(r, 0.01)
-    return base_res(binnings={**base_res()["binnings"], "bins100": b})
+    return base_res(binnings={**raw()["binnings"], "bins100": b})
 
 
 def test_reynolds_peak_just_above_the_bed_and_zero_at_the_top_holds():
@@ -172,14 +178,14 @@ def test_collisions_of_a_bed_with_none_above_4_mm_hold():
     h = b["height_m"]
     freq = 100.0 * np.clip((0.001 - h) / 0.002, 0.0, 1.0)  # bed value below -1 mm, none above 1 mm
     b["profiles"]["collision_frequency"] = prof(freq, 0.05 * freq)  # a bootstrap band: none seen, none spread
-    f = fnd.fig3(base_res(binnings={**base_res()["binnings"], "fine": b}), D)
+    f = fnd.fig3(base_res(binnings={**raw()["binnings"], "fine": b}), D)
     assert f.holds == fnd.YES
     assert math.isinf(f.value)
     assert "none above 4 mm" in f.why
 
 
 def test_collisions_without_contact_snapshots_cannot_tell():
-    res = base_res(window={**base_res()["window"], "contact_snapshots": 0})
+    res = base_res(window={**raw()["window"], "contact_snapshots": 0})
     assert fnd.fig3(res, D).holds == fnd.UNSURE
 
 
@@ -232,7 +238,7 @@ def test_exponential_q_gives_lambda_back_within_its_error(exponential_run):
     opts = Options(bins=100, replicates=200, min_fit_samples=200)  # sparse tail bins would bias ln q
     sample_run(run, exponential_run / "s.h5", grid_for(run, opts))
     res = analyse(exponential_run / "s.h5", run, (0.0, 1.0), opts)
-    res["main_binning"] = "bins100"
+    res = dataclasses.replace(res, main_binning="bins100")
     f = fnd.fig12(res)
     assert abs(f.value - LAMBDA_M * 1e3) < 3 * f.sigma, f
     assert f.sigma / f.value < fnd.LAMBDA_REL_ERR_MAX
@@ -247,7 +253,7 @@ def test_creep_above_the_extrapolation_holds():
     q = np.where(h > 0, 50.0 * np.exp(-h / LAMBDA_M), 200.0)
     b["profiles"]["q"] = prof(q, 0.5)
     fit = {"binning": "bins100", "ok": True, "bins_used": 40, "lambda_m": prof(LAMBDA_M, 2e-4), "q0": prof(50.0, 1.0)}
-    f = fnd.fig12(base_res(binnings={**base_res()["binnings"], "bins100": b}, fit=fit))
+    f = fnd.fig12(base_res(binnings={**raw()["binnings"], "bins100": b}, fit=fit))
     assert f.holds == fnd.YES, f.why
     assert f.value == pytest.approx(5.0)
 

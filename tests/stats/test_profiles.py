@@ -57,31 +57,31 @@ def prescribed_run(tmp_path_factory):
 
 def test_uv_and_C_recover_the_prescribed_correlation(prescribed_run):
     _, res = prescribed_run
-    p = res["binnings"]["bins10"]["profiles"]
+    p = res.binnings["bins10"].profiles
     for j in range(1, NBIN):
         true_uv = RHO[j] * SU * SV
-        uv = p["uv"]
+        uv = p.uv
         # the 95 % band (widened by 50 % for the 9 x 2 tests at once) holds the prescribed value
-        half = 0.75 * (uv["p97_5"][j] - uv["p2_5"][j])
-        assert abs(uv["value"][j] - true_uv) < half + 1e-12, (j, uv["value"][j], true_uv, half)
-        c = p["C"]
-        half_c = 0.75 * (c["p97_5"][j] - c["p2_5"][j])
-        assert abs(c["value"][j] - RHO[j]) < half_c, (j, c["value"][j], RHO[j])
-        assert abs(c["value"][j] - RHO[j]) < 0.05
+        half = 0.75 * (uv.p97_5[j] - uv.p2_5[j])
+        assert abs(uv.value[j] - true_uv) < half + 1e-12, (j, uv.value[j], true_uv, half)
+        c = p.C
+        half_c = 0.75 * (c.p97_5[j] - c.p2_5[j])
+        assert abs(c.value[j] - RHO[j]) < half_c, (j, c.value[j], RHO[j])
+        assert abs(c.value[j] - RHO[j]) < 0.05
     # the resting bed has no fluctuations: C undefined (NaN), <u'v'> and R_xy zero
-    assert np.isnan(p["C"]["value"][0])
-    assert p["reynolds_stress"]["value"][0] == 0.0
+    assert np.isnan(p.C.value[0])
+    assert p.reynolds_stress.value[0] == 0.0
 
 
 def test_reynolds_stress_is_minus_bulk_density_times_uv(prescribed_run):
     _, res = prescribed_run
-    b = res["binnings"]["bins10"]
-    p = b["profiles"]
+    b = res.binnings["bins10"]
+    p = b.profiles
     vol = L * (H / NBIN) * 3.3e-4
     rho_m = PER_BIN * MASS / vol
-    np.testing.assert_allclose(p["rho_m"]["value"][1:], rho_m, rtol=1e-9)
-    np.testing.assert_allclose(p["reynolds_stress"]["value"][1:], -rho_m * p["uv"]["value"][1:], rtol=1e-9)
-    assert np.all(p["solid_fraction"]["value"][1:] > 0)
+    np.testing.assert_allclose(p.rho_m.value[1:], rho_m, rtol=1e-9)
+    np.testing.assert_allclose(p.reynolds_stress.value[1:], -rho_m * p.uv.value[1:], rtol=1e-9)
+    assert np.all(p.solid_fraction.value[1:] > 0)
 
 
 def test_vtk_round_trip_gives_the_same_statistics(prescribed_run, tmp_path):
@@ -92,11 +92,11 @@ def test_vtk_round_trip_gives_the_same_statistics(prescribed_run, tmp_path):
     direct = sum(b.aggregate(snapshot_sums(f, grid).moments, axis=0) for f in frames)
     uv_direct = fluctuation_moments(direct)["uv"]
     c_direct = correlation_coefficient(direct)
-    p = res["binnings"]["bins10"]["profiles"]
+    p = res.binnings["bins10"].profiles
     # positions are float32 in the VTK files: heights move by < 1e-9 m, no particle changes bin here
-    np.testing.assert_allclose(p["uv"]["value"][1:], uv_direct[1:], rtol=1e-6, atol=1e-12)
-    np.testing.assert_allclose(p["C"]["value"][1:], c_direct[1:], rtol=1e-6)
-    np.testing.assert_array_equal(p["samples"]["value"], direct[:, 0])
+    np.testing.assert_allclose(p.uv.value[1:], uv_direct[1:], rtol=1e-6, atol=1e-12)
+    np.testing.assert_allclose(p.C.value[1:], c_direct[1:], rtol=1e-6)
+    np.testing.assert_array_equal(p.samples.value, direct[:, 0])
     # and a single write -> read keeps every field
     from orchestrator.output.particles import write_particles
 
@@ -109,17 +109,17 @@ def test_vtk_round_trip_gives_the_same_statistics(prescribed_run, tmp_path):
 
 def test_surface_found_at_the_top_of_the_bed(prescribed_run):
     _, res = prescribed_run
-    y_s = res["surface"]["height_m"]
+    y_s = res.surface.height_m
     # lattice rows every d up to 3 mm: the half-bulk crossing lies within one diameter of the top row
     top_row = lattice_bed(L, BED_TOP)[:, 1].max()
     assert top_row - 3.3e-4 < y_s < top_row + 2 * 3.3e-4
-    h = res["binnings"]["bins10"]["height_m"]
+    h = res.binnings["bins10"].height_m
     assert h[0] < 0 < h[1]
 
 
 def test_binnings_are_consistent(prescribed_run):
     """Summing the 100-bin sample counts in tens gives the 10-bin counts (one pass serves all binnings)."""
     _, res = prescribed_run
-    n100 = res["binnings"]["bins100"]["profiles"]["samples"]["value"]
-    n10 = res["binnings"]["bins10"]["profiles"]["samples"]["value"]
+    n100 = res.binnings["bins100"].profiles.samples.value
+    n10 = res.binnings["bins10"].profiles.samples.value
     np.testing.assert_array_equal(n100.reshape(10, 10).sum(axis=1), n10)

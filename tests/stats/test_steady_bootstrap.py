@@ -171,9 +171,9 @@ def test_the_report_of_a_run_still_speeding_up_says_so(tmp_path):
     write_run(tmp_path / "run", scene_dict(0.02, 0.05, duration=0.4, interval=0.01), frames)
     rep = build_report(tmp_path / "run", out=tmp_path / "report", replicates=50)
     res = rep["result"]
-    assert not res["steady"]["reached"] and math.isnan(res["steady"]["time_s"])
-    assert not res["steady"]["Q"]["reached"] and res["steady"]["y_cm"]["reached"]  # the bed itself does not move
-    assert res["window"]["t0_s"] == pytest.approx(0.2) and res["window"]["t1_s"] == pytest.approx(0.4)
-    assert res["window"]["source"].startswith("last half of the run (steady state not detected: Q: still drifting")
+    assert not res.steady.reached and math.isnan(res.steady.time_s)
+    assert not res.steady.Q.reached and res.steady.y_cm.reached  # the bed itself does not move
+    assert res.window.t0_s == pytest.approx(0.2) and res.window.t1_s == pytest.approx(0.4)
+    assert res.window.source.startswith("last half of the run (steady state not detected: Q: still drifting")
     assert "still drifting" in (tmp_path / "report" / "report.html").read_text()
     assert (tmp_path / "report" / "series.png").stat().st_size > 10_000

@@ -31,29 +31,29 @@ def flux_run(tmp_path_factory):
 
 def test_fit_recovers_q0_and_lambda(flux_run):
     y_b, res = flux_run
-    fit = res["fit"]
-    assert fit["ok"] and fit["bins_used"] >= 20
-    y_s = res["surface"]["height_m"]
+    fit = res.fit
+    assert fit.ok and fit.bins_used >= 20
+    y_s = res.surface.height_m
     # truth at the detected surface: q(h) = N m U / (L depth lambda) exp(-(h + y_s - y_b)/lambda)
     q0_true = NSALT * MASS * U / (L * D * LAM) * np.exp(-(y_s - y_b) / LAM)
-    lam = fit["lambda_m"]
-    q0 = fit["q0"]
-    assert lam["p2_5"] <= LAM <= lam["p97_5"], lam
-    assert q0["p2_5"] <= q0_true <= q0["p97_5"], (q0, q0_true)
-    assert abs(lam["value"] / LAM - 1) < 0.05
-    assert abs(q0["value"] / q0_true - 1) < 0.1
-    assert "note" not in fit  # the transport is significant
+    lam = fit.lambda_m
+    q0 = fit.q0
+    assert lam.p2_5 <= LAM <= lam.p97_5, lam
+    assert q0.p2_5 <= q0_true <= q0.p97_5, (q0, q0_true)
+    assert abs(lam.value / LAM - 1) < 0.05
+    assert abs(q0.value / q0_true - 1) < 0.1
+    assert fit.note is None  # the transport is significant
 
 
 def test_total_Q_is_the_column_flux(flux_run):
     _, res = flux_run
     # every saltating particle below H carries m U; Q = sum m u / (L depth)
     expected = NSALT * (1 - np.exp(-(H - 0.0025) / LAM)) * MASS * U / (L * D)
-    assert abs(res["Q_mean"]["value"] / expected - 1) < 0.02
+    assert abs(res.Q_mean.value / expected - 1) < 0.02
     # and Q equals the integral of the 100-bin q profile
-    b = res["binnings"]["bins100"]
-    integral = np.sum(b["profiles"]["q"]["value"] * (b["upper_m"] - b["lower_m"]))
-    np.testing.assert_allclose(integral, res["Q_mean"]["value"], rtol=1e-9)
+    b = res.binnings["bins100"]
+    integral = np.sum(b.profiles.q.value * (b.upper_m - b.lower_m))
+    np.testing.assert_allclose(integral, res.Q_mean.value, rtol=1e-9)
 
 
 def test_fit_function_exact_on_noise_free_data():

@@ -41,7 +41,7 @@ def test_total_q_and_the_near_bed_velocity(salt_metrics):
     q, res = salt_metrics
     expected = NSALT * (1 - np.exp(-(H - 0.0025) / LAM)) * MASS * U / (L * D)
     assert q["Q_kg_m_s"].value == pytest.approx(expected, rel=0.02)
-    assert q["Q_kg_m_s"].value == pytest.approx(res["Q_mean"]["value"])  # no transport.csv: the snapshots' Q
+    assert q["Q_kg_m_s"].value == pytest.approx(res.Q_mean.value)  # no transport.csv: the snapshots' Q
     u = q["u_near_bed_m_s"]
     assert u.ok and 0.5 * U < u.value <= U + 1e-9
 
