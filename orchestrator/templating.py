@@ -7,18 +7,14 @@ string silently leaking into a solver deck.
 from __future__ import annotations
 
 from functools import lru_cache
-from importlib import resources
 from pathlib import Path
 
 import jinja2
 
 
 def templates_root() -> Path:
-    """``templates/``: package data ``orchestrator.templates`` when installed, else the source tree."""
-    try:
-        return Path(str(resources.files("orchestrator.templates")))
-    except ModuleNotFoundError:
-        return Path(__file__).resolve().parent.parent / "templates"
+    """``orchestrator/templates/``: the package ``orchestrator.templates``, the same in a checkout and an install."""
+    return Path(__file__).resolve().parent / "templates"
 
 
 @lru_cache(maxsize=None)

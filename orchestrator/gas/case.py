@@ -1,7 +1,6 @@
 """The OpenFOAM case of a scene, rendered to a ``{relative_path: text}`` mapping.
 
-Templates live in ``templates/openfoam/`` (installed as the package
-``orchestrator.templates``) and are rendered with Jinja2 ``StrictUndefined``,
+Templates live in ``orchestrator/templates/openfoam/`` and are rendered with Jinja2 ``StrictUndefined``,
 so a misspelt variable is an error, never an empty string in a dictionary.
 
 Effects-driven: a laminar scene gets no k, epsilon or nut file and no RAS
@@ -11,7 +10,6 @@ fields in 0/ (the coupled mode receives them every fluid step).
 
 from __future__ import annotations
 
-import importlib.resources
 import json
 import math
 from dataclasses import asdict, dataclass, field, replace
@@ -23,6 +21,7 @@ import numpy as np
 
 from ..errors import SetupError
 from ..scene import Scene
+from ..templating import templates_root
 from .closure import (
     K_EPSILON_CLOSURES,
     KAPPA,
@@ -122,16 +121,8 @@ def case_options(
 # ---------------------------------------------------------------------------
 
 
-def _template_root():
-    try:
-        return importlib.resources.files("orchestrator.templates") / "openfoam"
-    except ModuleNotFoundError:
-        # a source checkout whose templates/ is not (yet) importable as a package
-        return Path(__file__).resolve().parents[2] / "templates" / "openfoam"
-
-
 def _environment() -> jinja2.Environment:
-    root = _template_root()
+    root = templates_root() / "openfoam"
 
     def load(name: str):
         node = root
