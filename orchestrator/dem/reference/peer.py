@@ -1,12 +1,14 @@
 """The reference DEM as the coupler's DEM peer: the engine advances in the coupler's process.
 
-It writes the same outputs as the LIGGGHTS deck (``log.reference``, the snapshots of
-``ReferenceDem.write_snapshot`` at the same steps); its checkpoint is the engine's whole
+It writes the same outputs as a standalone reference run (``log.reference`` in the format
+of :mod:`.thermo`, the snapshots of ``ReferenceDem.write_snapshot`` at the steps of
+:mod:`.cadence`); its checkpoint is the engine's whole
 state, so a restarted run repeats the uninterrupted one bit for bit.
 """
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +16,8 @@ import numpy as np
 from ...errors import SolverFailed
 from ...rundir import RunDir
 from ...scene import Scene
+from . import thermo
+from .cadence import Cadence
 from .engine import SOLVER_LABEL, ReferenceEngine
 from .solver import ReferenceDem
 
@@ -33,8 +37,7 @@ class ReferencePeer:
         self.run_dir = Path(run_dir)
         self.solver = ReferenceDem(scene)
         self.engine = None
-        self.dump_every = scene.dem_steps_per_output
-        self.thermo_every = scene.dem_steps_per_thermo
+        self.cadence = Cadence.of(scene)
         self.k = scene.coupling.dem_steps_per_fluid_step
         self.timing = {"write_s": 0.0, "wait_s": 0.0, "read_s": 0.0}
 
@@ -48,9 +51,10 @@ class ReferencePeer:
     def start(self, first_step: int = 0, last_step: int | None = None, checkpoint_every: int = 0,
               restore: Path | None = None):
         self._log = open(self.log_file, "w")
-        self._log.write("step atoms ke rke\n")
+        self._t0 = time.perf_counter()
         if restore is None:
             self.engine = self.solver.create_engine()
+            self._log.write(thermo.header(self.scene, self.engine))
             self._outputs(0)
         else:
             self.engine = ReferenceEngine.load_state(self.scene, Path(restore) / CHECKPOINT_FILE)
@@ -58,6 +62,7 @@ class ReferencePeer:
             if self.engine.step_count != expected:
                 raise SolverFailed(self.label, f"checkpoint holds DEM step {self.engine.step_count},"
                                    f" fluid step {first_step} needs {expected}", run_dir=self.run_dir)
+            self._log.write(thermo.header(self.scene, self.engine))
         self.ids = np.arange(1, self.engine.n + 1)
         return self.ids, self.engine.positions(), self.engine.velocities()
 
@@ -66,13 +71,11 @@ class ReferencePeer:
         self.engine.save_state(Path(directory) / CHECKPOINT_FILE)
 
     def _outputs(self, step: int) -> None:
-        e = self.engine
-        if step % self.thermo_every == 0:
-            ke, rke = e.kinetic_energy()
-            self._log.write(f"{step} {e.n} {ke:.8e} {rke:.8e}\n")
+        if self.cadence.thermo(step):
+            self._log.write(thermo.line(self.engine, time.perf_counter() - self._t0))
             self._log.flush()
-        if step % self.dump_every == 0:
-            self.solver.write_snapshot(self.run_dir, e)
+        if self.cadence.snapshot(step):
+            self.solver.write_snapshot(self.run_dir, self.engine)
 
     def send(self, step: int, force: np.ndarray) -> None:
         """Keep the forces; this DEM runs in the coupler's process, so it advances in receive()."""
@@ -87,11 +90,9 @@ class ReferencePeer:
         e = self.engine
         e.external_force = force
         start = e.step_count
-        for boundary in _output_boundaries(start, start + self.k, self.dump_every, self.thermo_every):
-            e.step(boundary - e.step_count)
-            self._outputs(e.step_count)
-        if e.step_count < start + self.k:
-            e.step(start + self.k - e.step_count)
+        for stop in self.cadence.stops(start, start + self.k):
+            e.step(stop - e.step_count)
+            self._outputs(stop)
         e.check()
         return e.positions(), e.velocities()
 
@@ -103,21 +104,3 @@ class ReferencePeer:
         if getattr(self, "_log", None) is not None:
             self._log.close()
             self._log = None
-
-
-def _output_boundaries(start: int, end: int, *everies: int) -> list[int]:
-    """Steps in (start, end] where some output falls, ascending."""
-    out = set()
-    for every in everies:
-        first = (start // every + 1) * every
-        out.update(range(first, end + 1, every))
-    return sorted(out)
-
-
-def _output_boundaries(start: int, end: int, *everies: int) -> list[int]:
-    """Steps in (start, end] where some output falls, ascending."""
-    out = set()
-    for every in everies:
-        first = (start // every + 1) * every
-        out.update(range(first, end + 1, every))
-    return sorted(out)

@@ -1,9 +1,8 @@
 """The reference DEM as a :class:`DemSolver`: same run directory layout as LIGGGHTS.
 
 ``write_input`` writes ``reference.json`` (the resolved numbers the run uses),
-``execute`` runs the scene in this process and writes ``log.reference`` (thermo lines
-``step atoms ke rke cpu`` like the LIGGGHTS log), ``post/particles_<step>.vtp`` every
-output interval from step 0, ``post/contacts_<step>.txt`` when the scene asks for
+``execute`` runs the scene in this process and writes ``log.reference`` (:mod:`.thermo`),
+``post/particles_<step>.vtp`` every output interval from step 0 (:mod:`.cadence`), ``post/contacts_<step>.txt`` when the scene asks for
 contacts; ``read_results`` checks the snapshots and writes ``particles.pvd``.
 
 A particle leaving through a non-periodic boundary, or a non-finite value, raises
@@ -25,6 +24,8 @@ from ...rundir import RunDir
 from ...scene import Scene
 from ..base import DemResult, DemSolver, ProgressCallback
 from ..results import collect_results
+from . import thermo
+from .cadence import Cadence
 from .engine import SOLVER_LABEL, SPHERE_INERTIA_FACTOR, ReferenceEngine
 
 INPUT_FILE = "reference.json"
@@ -74,45 +75,27 @@ class ReferenceDem(DemSolver):
     def execute(self, run_dir: Path, progress: Optional[ProgressCallback] = None) -> float:
         run_dir = Path(run_dir)
         RunDir(run_dir).post.mkdir(parents=True, exist_ok=True)
-        s = self.scene
-        dt = s.time.dem_dt_s
-        total = s.time.steps
-        dump_every = s.dem_steps_per_output
-        thermo_every = s.dem_steps_per_thermo
+        total = self.scene.time.steps
+        cadence = Cadence.of(self.scene)
         log_path = RunDir(run_dir).log(self.name)
         t0 = time.perf_counter()
         with open(log_path, "w", buffering=1) as log:
-            log.write(f"reference DEM (NumPy) for scene '{s.name}': {particle_total(s)} particles,"
-                      f" {s.domain.dimension}, {s.contact.law}, dt = {dt:g} s, {total} steps\n")
             try:
                 eng = self.create_engine()
-            except SolverFailed as exc:
-                raise SolverFailed(SOLVER_LABEL, exc.reason, run_dir=run_dir, log_file=log_path) from None
-            self.engine = eng
-            log.write(f"frozen particles: {int((~eng.mobile).sum())}; neighbour skin {eng.skin:g} m;"
-                      f" inertia {eng.inertia:.6g} kg m2\n")
-            log.write("Step Atoms KinEng RotKinEng CPU\n")
-
-            def thermo():
-                ke, rke = eng.kinetic_energy()
-                log.write(f"{eng.step_count} {eng.n} {ke:.8g} {rke:.8g} {time.perf_counter() - t0:.6g}\n")
-
-            thermo()
-            self.write_snapshot(run_dir, eng)
-            report_every = max(1, min(thermo_every, dump_every, max(total // 200, 1)))
-            try:
-                while eng.step_count < total:
-                    cur = eng.step_count
-                    nxt = min(total, _next_multiple(cur, dump_every), _next_multiple(cur, thermo_every),
-                              _next_multiple(cur, report_every))
-                    eng.step(nxt - cur)
-                    if eng.step_count % thermo_every == 0 or eng.step_count == total:
+                self.engine = eng
+                log.write(thermo.header(self.scene, eng))
+                log.write(thermo.line(eng, time.perf_counter() - t0))
+                self.write_snapshot(run_dir, eng)
+                report_every = max(1, min(cadence.thermo_every, cadence.dump_every, max(total // 200, 1)))
+                for stop in cadence.stops(0, total, report_every):
+                    eng.step(stop - eng.step_count)
+                    if cadence.thermo(stop) or stop == total:
                         eng.check()
-                        thermo()
-                    if eng.step_count % dump_every == 0:
+                        log.write(thermo.line(eng, time.perf_counter() - t0))
+                    if cadence.snapshot(stop):
                         self.write_snapshot(run_dir, eng)
                     if progress:
-                        progress(eng.step_count, total)
+                        progress(stop, total)
             except SolverFailed as exc:
                 log.write(f"ERROR: {exc.reason}\n")
                 log.flush()
@@ -142,7 +125,3 @@ class ReferenceDem(DemSolver):
         d = self.scene.particles.diameter_m
         z = (-d, d) if dom.dimension == "2d" else (0.0, self.scene.depth_m)
         return ((0.0, dom.length_x_m), (0.0, dom.height_y_m), z)
-
-
-def _next_multiple(cur: int, every: int) -> int:
-    return (cur // every + 1) * every
