@@ -151,11 +151,13 @@ def study(
     jobs: Optional[int] = typer.Option(None, "--jobs", min=1,
                                        help="points run at once (default: the study's jobs, else the cores)"),
     reuse: bool = typer.Option(False, "--reuse", help="keep points that finished earlier with the same scene"),
+    table_only: bool = typer.Option(False, "--table-only",
+                                    help="run nothing: the tables of the points that finished earlier"),
 ) -> None:
     """Sweep the knobs that trade accuracy for time: error vs wall time per setting, Pareto plots."""
     from .study.cli import main as study_main
 
-    raise typer.Exit(study_main(study_file, out=out, jobs=jobs, reuse=reuse))
+    raise typer.Exit(study_main(study_file, out=out, jobs=jobs, reuse=reuse, table_only=table_only))
 
 
 @app.command()

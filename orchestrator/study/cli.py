@@ -25,7 +25,7 @@ from ..errors import SandstormError
 from .metrics import QOIS, Estimate, RunMetrics
 from .plan import Point, plan
 from .plot import PLOT_FILE, plot_pareto
-from .runner import RUN_DIR, PointRun, run_points
+from .runner import RUN_DIR, PointRun, finished_points, run_points
 from .spec import Study, load_study
 from .table import Row, build_rows, describe, recommendations, table_lines, write_csv
 
@@ -40,8 +40,10 @@ def _echo(line: str) -> None:
     print(line, flush=True)
 
 
-def main(study_file: Path, out: Optional[Path] = None, jobs: Optional[int] = None, reuse: bool = False) -> int:
-    """Entry point of ``sandstorm study``; returns the exit code."""
+def main(study_file: Path, out: Optional[Path] = None, jobs: Optional[int] = None, reuse: bool = False,
+         table_only: bool = False) -> int:
+    """Entry point of ``sandstorm study``; returns the exit code. ``table_only``: run nothing, write
+    the tables of the points that finished earlier (e.g. after an interrupted study)."""
     try:
         study = load_study(study_file)
         points = plan(study)
@@ -62,7 +64,11 @@ def main(study_file: Path, out: Optional[Path] = None, jobs: Optional[int] = Non
     header = (f"sweep point of the study {study.name} ({Path(study_file).name}).\n"
               "Reproduce: sandstorm run scene.toml --out run")
     try:
-        runs = run_points(points, out_dir, study.spec.dem, n_jobs, header, reuse=reuse, echo=_echo)
+        if table_only:
+            runs = finished_points(points, out_dir)
+            _echo(f"[study] tables only: {len(runs)} of {runnable} runs finished earlier with the same scene")
+        else:
+            runs = run_points(points, out_dir, study.spec.dem, n_jobs, header, reuse=reuse, echo=_echo)
     except KeyboardInterrupt:
         print("interrupted: sweep points stopped, outputs written so far kept", file=sys.stderr)
         return EXIT_INTERRUPTED

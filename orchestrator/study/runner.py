@@ -23,7 +23,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
-from ..errors import last_lines
+from ..errors import SandstormError, last_lines
 from ..rundir import RunDir
 from .plan import Point
 from ..scene.tomlfile import scene_toml
@@ -82,6 +82,26 @@ class _Live:
         self.log = log
         self.run_dir = run_dir
         self.t0 = time.perf_counter()
+
+
+def finished_points(points: Sequence[Point], study_dir: Path) -> dict[str, PointRun]:
+    """The points that finished earlier with the same scene (compared as scenes, so a scene file
+    written before a field with a default was added still counts), without running anything."""
+    from ..scene import load_scene
+
+    results: dict[str, PointRun] = {}
+    for p in points:
+        if not p.needs_run:
+            continue
+        pdir = study_dir / p.id
+        try:
+            same = load_scene(pdir / SCENE_FILE) == p.scene
+        except (OSError, SandstormError):
+            continue
+        old = reusable(pdir, (pdir / SCENE_FILE).read_text()) if same else None
+        if old is not None:
+            results[p.id] = old
+    return results
 
 
 def run_points(points: Sequence[Point], study_dir: Path, dem: str, jobs: int, header: str = "",

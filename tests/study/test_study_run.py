@@ -92,6 +92,18 @@ def test_tiny_sweep(tmp_path, liggghts_binary):
     assert (out / "reference" / "run" / "summary.json").is_file()
     data = json.loads((out / "study.json").read_text())
     assert data["reference_window_s"] == pytest.approx([0.01, 0.02])
+    # --table-only: nothing runs, the finished points' tables come back the same
+    (out / "study.csv").unlink()
+    walls = {p.name: (p / "result.json").stat().st_mtime for p in out.iterdir() if (p / "result.json").is_file()}
+    again = subprocess.run([sys.executable, "-m", "orchestrator.cli", "study", str(study), "--out", str(out),
+                            "--table-only"], capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert again.returncode == 4, again.stdout + again.stderr  # the refused point has no run still
+    assert "tables only: 2 of 3 runs finished earlier" in again.stdout
+    assert {p.name: (p / "result.json").stat().st_mtime for p in out.iterdir()
+            if (p / "result.json").is_file()} == walls
+    rows2 = {r["setting"]: r for r in csv.DictReader(open(out / "study.csv"))}
+    assert rows2["dem_steps_per_fluid_step=5"]["Q_kg_m_s"] == rows["dem_steps_per_fluid_step=5"]["Q_kg_m_s"]
+    assert rows2["dt_fraction=0.9"]["status"] == "not run"
 
 
 @pytest.mark.liggghts
