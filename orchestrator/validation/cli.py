@@ -69,20 +69,22 @@ def flux_lines(sweeps: Sequence[Sweep], fits: dict[str, FluxFit], sand: Sand) ->
     out = ["## Q(u*) against the flux laws", "",
            "Q in kg/m/s over each run's statistics window, one sigma (correlation-widened standard error of the"
            " window mean); the laws for this sand (d = %.2f mm, rho_p = %g kg/m^3, rho_a = %g kg/m^3) with"
-           " u_t = u*_it = %.3f m/s; 'band' is the range of %s; 'x band' the factor outside it (1: inside); 'steady"
-           " from' the start of the steady state of Q(t) (n/a: still drifting at the end)."
+           " u_t = u*_it = %.3f m/s; 'band' is the range of %s; 'x band' the factor outside it (1: inside); 'halves':"
+           " the mean Q of the window's first and second half; 'steady': no trend by stats.steady and the halves"
+           " within 20 %% of each other; 'moving': the grains faster than sqrt(g d), on average."
            % (sand.diameter_m * 1e3, sand.density_kg_m3, sand.air_density_kg_m3, sand.impact_threshold_m_s,
               " and ".join(BAND_LAWS)), ""]
-    head = "| sweep | u* (m/s) | Q (kg/m/s) | steady from (s) | moving | band | x band | " + \
+    head = "| sweep | u* (m/s) | Q (kg/m/s) | halves of the window | steady | moving | band | x band | " + \
         " | ".join(x.name for x in LAWS) + " |"
-    out += [head, "|" + "---|" * (7 + len(LAWS))]
+    out += [head, "|" + "---|" * (8 + len(LAWS))]
     for sw in sweeps:
         for p in sw.points:
             lo, hi = band([p.u_star_m_s], sand)
             f = band_factor(p.flux_kg_m_s.value, float(lo[0]), float(hi[0]))
             laws = " | ".join(f"{float(x([p.u_star_m_s], sand)[0]):.3g}" for x in LAWS)
+            a, b = p.flux_halves_kg_m_s
             out.append(f"| {sw.name} | {p.u_star_m_s:g} | {_fmt(p.flux_kg_m_s.value, p.flux_kg_m_s.sigma)} |"
-                       f" {_fmt(p.steady_from_s, digits=2)} | {100 * p.moving_fraction:.1f} % |"
+                       f" {_fmt(a)} / {_fmt(b)} | {'yes' if p.steady else 'no'} | {100 * p.moving_fraction:.2g} % |"
                        f" {float(lo[0]):.3g}-{float(hi[0]):.3g} | {f:.2g} | {laws} |")
     out += ["", "Fits of Q = a (u*^2 - u_t^2) to the points where grains move (Creyssels et al. 2009 measured"
             " a = 0.188 kg s/m^3, u_t = 0.204 m/s for d = 242 um):", ""]
@@ -132,8 +134,8 @@ def target_lines(sweeps: Sequence[Sweep], sand: Sand) -> list[str]:
 def onset_lines(onsets: Sequence[tuple[str, Sweep]], sand: Sand) -> list[str]:
     out = ["", "## Onset from a bed at rest", "",
            f"Bagnold's fluid threshold for this sand u*_ft = {sand.fluid_threshold_m_s:.3f} m/s (A = 0.1), the impact"
-           f" threshold u*_it = {sand.impact_threshold_m_s:.3f} m/s (A = 0.08). A bed moves when more than 1 % of"
-           " its grains are faster than sqrt(g d) over the window.", "",
+           f" threshold u*_it = {sand.impact_threshold_m_s:.3f} m/s (A = 0.08). A bed moves when more than 0.1 % of"
+           " its grains (one of 600) are faster than sqrt(g d), on average over the window.", "",
            "| grid | at rest up to u* (m/s) | moves from u* (m/s) | z0 at the lowest u* (d) |", "|---|---|---|---|"]
     for label, sw in onsets:
         rest, moved = onset_u_star(sw)

@@ -53,12 +53,17 @@ def flux_figure(sweeps: Sequence[Sweep], fits: dict[str, FluxFit], sand: Sand, o
         ax.plot(u, item(u, sand), lw=1.2, label=item.source)
     rows = []
     for sw in sweeps:
-        pts = sw.usable()
-        x = np.array([p.u_star_m_s for p in pts])
-        y = np.array([p.flux_kg_m_s.value for p in pts])
-        e = np.array([p.flux_kg_m_s.sigma for p in pts])
-        ax.errorbar(x, y, yerr=np.where(np.isfinite(e), e, 0.0), fmt=MARKERS.get(sw.dimension, "o"), color="k",
-                    mfc="w" if sw.dimension == "3d" else "k", capsize=3, label=_label(sw))
+        for steady in (True, False):
+            pts = [p for p in sw.usable() if p.steady == steady]
+            if not pts:
+                continue
+            x = np.array([p.u_star_m_s for p in pts])
+            y = np.array([p.flux_kg_m_s.value for p in pts])
+            e = np.array([p.flux_kg_m_s.sigma for p in pts])
+            ax.errorbar(x, y, yerr=np.where(np.isfinite(e), e, 0.0),
+                        fmt=MARKERS.get(sw.dimension, "o") if steady else "x", color="k" if steady else "0.5",
+                        mfc="w" if sw.dimension == "3d" else None, capsize=3,
+                        label=_label(sw) + ("" if steady else ", not steady in its window"))
         fit = fits.get(sw.name)
         if fit is not None and fit.ok:
             uu = u[u > fit.u_t_m_s]
@@ -135,7 +140,7 @@ def onset_figure(onsets: Sequence[tuple[str, Sweep]], sand: Sand, out: Path) -> 
         rows += [[label, p.u_star_m_s, p.moving_fraction, p.flux_kg_m_s.value, p.z0_fixed_u_star_m_s] for p in sw.points]
     ax.set_yscale("log")
     ax.set_xlabel("friction velocity u* (m/s)")
-    ax.set_ylabel("fraction of grains faster than sqrt(g d)")
+    ax.set_ylabel("fraction of grains faster than sqrt(g d)\n(none: drawn at 1e-4)")
     ax.set_title("onset of motion from a bed at rest", fontsize=9)
     ax.legend(fontsize=7)
     _write_csv(out.with_suffix(".csv"), ["grid", "u_star_m_s", "moving_fraction", "Q_kg_m_s", "z0_m"], rows)

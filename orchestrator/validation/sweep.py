@@ -29,9 +29,13 @@ from ..stats.steady import detect_steady
 
 MOVING_SPEED_SCALE = 1.0
 """A grain moves when its speed exceeds this many sqrt(g d) (0.057 m/s for 0.33 mm)."""
-ONSET_MOVING_FRACTION = 0.01
-"""Transport has started when more than this fraction of the mobile grains move (on average over
-the window): 6 of 600, about a tenth of the grains of the surface layer."""
+ONSET_MOVING_FRACTION = 0.001
+"""Transport has started when more than this fraction of the mobile grains move, on average over
+the window: one grain of 600 (a bed at rest measures exactly 0: its fastest grain creeps at 1e-5 m/s)."""
+DRIFT_LIMIT = 0.2
+"""A flux is steady over its window when the means of the window's two halves differ by less than
+this fraction of the window mean (the trend test of stats.steady alone passed a burst that died
+out: its correlation time made the trend insignificant)."""
 STUDY_CSV = "study.csv"
 STUDY_JSON = "study.json"
 
@@ -58,7 +62,9 @@ class SweepPoint:
     decay_length_m: Value
     near_bed_speed_m_s: Value
     steady_from_s: float
-    """NaN when Q(t) still drifts at the end of the run"""
+    """start of the steady state of Q(t) by stats.steady (NaN: still drifting at the end)"""
+    flux_halves_kg_m_s: tuple[float, float]
+    """mean Q(t) over the first and the second half of the window (transport.csv)"""
     moving_fraction: float
     z0_fixed_u_star_m_s: float
     """roughness length of the wind fit with u* = the imposed one (meaningful over a bed at rest)"""
@@ -67,8 +73,16 @@ class SweepPoint:
     """height of the gas rows of the bed zone in diameters (NaN without a bed zone)"""
 
     @property
+    def drift(self) -> float:
+        """(second half - first half) / mean of the window's Q (NaN without a flux)."""
+        a, b = self.flux_halves_kg_m_s
+        mean = 0.5 * (a + b)
+        return (b - a) / mean if math.isfinite(mean) and mean > 0 else math.nan
+
+    @property
     def steady(self) -> bool:
-        return math.isfinite(self.steady_from_s) and self.steady_from_s <= self.window_s[0]
+        return (math.isfinite(self.steady_from_s) and self.steady_from_s <= self.window_s[0]
+                and math.isfinite(self.drift) and abs(self.drift) < DRIFT_LIMIT)
 
     @property
     def moving(self) -> bool:
@@ -130,6 +144,7 @@ def read_sweep(directory: Path) -> Sweep:
             decay_length_m=_value(row, "lambda_m"),
             near_bed_speed_m_s=_value(row, "u_near_bed_m_s"),
             steady_from_s=_steady_from(run_dir),
+            flux_halves_kg_m_s=_halves(run_dir, window),
             moving_fraction=_moving_fraction(point_scene, run_dir, window[0]),
             z0_fixed_u_star_m_s=_z0(point_scene, run_dir),
             wall_s=_float(row, "wall_s"),
@@ -166,6 +181,19 @@ def _steady_from(run_dir: Path) -> float:
     names = data.dtype.names
     st = detect_steady(np.asarray(data[names[0]], float), np.asarray(data[names[1]], float))
     return float(st.time_s) if st.reached else math.nan
+
+
+def _halves(run_dir: Path, window: tuple[float, float]) -> tuple[float, float]:
+    path = run_dir / "transport.csv"
+    if not path.is_file():
+        return math.nan, math.nan
+    data = np.genfromtxt(path, delimiter=",", names=True)
+    names = data.dtype.names
+    t, q = np.asarray(data[names[0]], float), np.asarray(data[names[1]], float)
+    mid = 0.5 * (window[0] + window[1])
+    first = q[(t >= window[0]) & (t < mid)]
+    second = q[(t >= mid) & (t <= window[1] + 1e-9)]
+    return (float(first.mean()) if first.size else math.nan, float(second.mean()) if second.size else math.nan)
 
 
 def _moving_fraction(scene: Scene, run_dir: Path, t0_s: float) -> float:
