@@ -99,8 +99,10 @@ def _two_binnings(res, path, key, xlabel, title, color):
         b = res.binnings["bins10"]
         p = getattr(b.profiles, key)
         ax.plot(p.value, np.asarray(b.height_m) * MM, "ks", ms=4, label="10 bins")
-        ax.errorbar(p.value, np.asarray(b.height_m) * MM,
-                    xerr=[np.asarray(p.value) - p.p16, np.asarray(p.p84) - p.value],
+        # a point estimate may lie outside its replicates' 16-84 % band: draw the band's side only
+        below = np.clip(np.asarray(p.value) - p.p16, 0.0, None)
+        above = np.clip(np.asarray(p.p84) - p.value, 0.0, None)
+        ax.errorbar(p.value, np.asarray(b.height_m) * MM, xerr=[np.nan_to_num(below), np.nan_to_num(above)],
                     fmt="none", ecolor="k", lw=0.8)
     ax.axvline(0, color="0.5", lw=0.6)
     ax.legend(fontsize=8)

@@ -11,7 +11,7 @@ One concept per module:
     transport    q(y), Q, the exponential fit q0 exp(-h/lambda)
     steady       steady-state detection and the correlation time
     bootstrap    the non-overlapping block bootstrap over time
-    foam         a reader of OpenFOAM ASCII fields
+    loglaw       the log-law fits of a wind profile; bedwind: the wind over a run's bed
     airstress    the air shear stress alpha_f mu_eff dU/dy from the gas fields
     balance      air + Reynolds + collision stress against the imposed top stress
     rundata      what a run directory holds (scene, snapshots, contacts, gas times)
