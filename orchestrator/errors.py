@@ -114,3 +114,9 @@ class RestartError(SandstormError):
     """A run cannot be restarted: no complete checkpoint, or the scene no longer matches it."""
 
     exit_code = 2
+
+
+class ViewError(SandstormError):
+    """``sandstorm view`` was asked for something the run does not hold (a time, a file format)."""
+
+    exit_code = 2

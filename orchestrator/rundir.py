@@ -17,6 +17,7 @@ it imports nothing from the package but the errors, and every layer may use it.
     exchange-dem/       coupled LIGGGHTS runs: the DEM's exchange files
     checkpoint/         coupled runs: the last complete checkpoint (built in checkpoint.tmp/)
     report/             after ``sandstorm report``: statistics (stats.h5), figures, tables
+    view/               after ``sandstorm view``: snapshot pictures and the movie
 """
 
 from __future__ import annotations
@@ -70,6 +71,7 @@ class RunDir:
     CHECKPOINT = "checkpoint"
     CHECKPOINT_STAGING = "checkpoint.tmp"
     REPORT = "report"
+    VIEW = "view"
     STATS_H5 = "stats.h5"
     """The statistics store, in a report directory."""
 
@@ -134,6 +136,10 @@ class RunDir:
     @property
     def report(self) -> Path:
         return self.path / self.REPORT
+
+    @property
+    def view(self) -> Path:
+        return self.path / self.VIEW
 
     def write(self, files: Mapping[str, str]) -> None:
         """Write an input set (``{relative path: text}``) into this directory."""

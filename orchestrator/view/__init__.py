@@ -1,0 +1,1 @@
+"""``sandstorm view``: pictures and movies of a run's grains over its gas speed."""
