@@ -145,6 +145,26 @@ def report(
 
 
 @app.command()
+def view(
+    run_dir: Path = typer.Argument(..., help="a run directory"),
+    time: Optional[float] = typer.Option(None, "--time", help="the snapshot nearest this time in s (default: the last)"),
+    out: Optional[Path] = typer.Option(None, "--out", help="file to write (default RUN_DIR/view/snapshot_<t>s.png,"
+                                       " RUN_DIR/view/movie.mp4 or .gif)"),
+    movie: bool = typer.Option(False, "--movie", help="every snapshot as an MP4 (GIF when no ffmpeg encodes MP4)"),
+    fps: float = typer.Option(10.0, "--fps", help="movie frames per second"),
+    progress: Optional[bool] = typer.Option(None, "--progress/--no-progress", help="progress bar (default: on a terminal)"),
+) -> None:
+    """See the sand move: a PNG of one snapshot, or a movie of all: grains to scale over the gas speed."""
+    from .view.cli import main as view_main
+
+    try:
+        written = view_main(run_dir, time, out, movie, fps, progress)
+    except SandstormError as exc:
+        _fail(exc)
+    typer.echo(f"wrote {written}")
+
+
+@app.command()
 def study(
     study_file: Path = typer.Argument(..., help="a STUDY.toml"),
     out: Optional[Path] = typer.Option(None, "--out", help="study directory (default runs/study-<name>)"),

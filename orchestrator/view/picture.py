@@ -34,6 +34,7 @@ SPEED_FLOOR_M_S = 0.01  # colour scale top when nothing moves
 GAS_DECADES = 3.0  # |U| colour scale: its maximum down to 10**-GAS_DECADES of it
 FROZEN = 2
 FROZEN_GREY = (0.62, 0.62, 0.62, 1.0)
+BED_LINE = (0.0, 0.69, 0.31)
 GRAIN_CMAP = "inferno"
 GAS_CMAP = "Blues"
 DPI = 100
@@ -230,7 +231,7 @@ class Picture:
         for box, (mappable, extend, label) in zip(self.layout.bars_px, bars):
             cax = self.figure.add_axes(self.layout.fraction(box))
             self.figure.colorbar(mappable, cax=cax, orientation=orientation, extend=extend, label=label)
-        self.bed_line = ax.axhline(0.0, color="#00b050", ls="--", lw=1.3, zorder=3)
+        self.bed_line = ax.axhline(0.0, color=BED_LINE, ls="--", lw=1.3, zorder=3)
         bar = scale_bar_mm(crop.width * 1e3)
         ax.add_artist(AnchoredSizeBar(ax.transData, bar, f"{bar:g} mm", loc="upper right", pad=0.4,
                                       borderpad=0.6, sep=4, size_vertical=crop.top * 1e3 / 150, zorder=4))
