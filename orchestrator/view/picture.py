@@ -53,6 +53,7 @@ class Crop:
     box_x: float
     box_y: float
     quantile_m: float  # the grain height the crop was made from
+    over: str = ""  # which snapshots that height is of, for the caption
 
     @property
     def width(self) -> float:
@@ -62,7 +63,7 @@ class Crop:
         mm = 1e3
         x = "the whole length" if self.width >= self.box_x else f"x {self.x0 * mm:g}-{self.x1 * mm:.3g} mm"
         return (f"crop: {x} of {self.box_x * mm:g} mm, y 0-{self.top * mm:.3g} mm of {self.box_y * mm:g} mm"
-                f" (99.5 % of the grains below {self.quantile_m * mm:.3g} mm)")
+                f" (99.5 % of the grains below {self.quantile_m * mm:.3g} mm{self.over})")
 
 
 @dataclass(frozen=True)
@@ -74,13 +75,13 @@ class Limits:
     gas_max: Optional[float]
 
 
-def crop_for(run: RunData, quantile_m: float) -> Crop:
+def crop_for(run: RunData, quantile_m: float, over: str = "") -> Crop:
     """The crop for a run whose grains lie below ``quantile_m`` (see the module docstring)."""
     dom = run.scene.domain
     d = run.scene.particles.diameter_m
     top = max(CROP_MIN_M, CROP_FACTOR * quantile_m + CROP_GRAINS * d)
     top = min(dom.height_y_m, math.ceil(top * 1e3) / 1e3)
-    return Crop(0.0, min(dom.length_x_m, MAX_ASPECT * top), top, dom.length_x_m, dom.height_y_m, quantile_m)
+    return Crop(0.0, min(dom.length_x_m, MAX_ASPECT * top), top, dom.length_x_m, dom.height_y_m, quantile_m, over)
 
 
 def grain_height_quantile(frame: ParticleFrame) -> float:
@@ -128,7 +129,7 @@ def limits_for(run: RunData, indices: Iterable[int]) -> Limits:
         frame = read_particles(s.particles, s.step)
         quantiles.append(grain_height_quantile(frame))
         speeds.append(mobile_speed_top(frame))
-    crop = crop_for(run, float(np.median(quantiles)))
+    crop = crop_for(run, float(np.median(quantiles)), ", the median over the snapshots" if len(indices) > 1 else "")
     gas_max = None
     if run.has_gas:
         gas = GasSpeed(run)
