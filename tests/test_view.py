@@ -203,8 +203,9 @@ def test_mp4_movie_when_ffmpeg_is_there(dry_run, tmp_path):
     (["{nosnap}"], "no particle snapshots"),
     (["{run}", "--time", "7.5"], "--time 7.5 s is outside the snapshots"),
     (["{run}", "--time=-1"], "which run from 0 to 0.003 s"),
-    (["{run}", "--out", "{tmp}/a.jpg"], "a picture is written as .png, not '.jpg'"),
-    (["{run}", "--movie", "--out", "{tmp}/a.avi"], "a movie is .mp4 or .gif, not '.avi'"),
+    (["{run}", "--out", "{tmp}/a.jpg"], "a picture is written as .png, not .jpg"),
+    (["{run}", "--out", "{tmp}/picture"], "not a name without suffix"),
+    (["{run}", "--movie", "--out", "{tmp}/a.avi"], "a movie is .mp4 or .gif, not .avi"),
     (["{run}", "--movie", "--time", "0.001"], "--time 0.001: a movie shows every snapshot"),
     (["{run}", "--movie", "--fps", "0"], "--fps 0: frames per second must be above 0"),
 ])

@@ -54,6 +54,6 @@ def main(run_dir: Path, time_s: Optional[float] = None, out: Optional[Path] = No
         out = RunDir(run_dir).view / f"snapshot_{run.snapshots[index].time_s:.6g}s.png"
     out = Path(out)
     if out.suffix.lower() != ".png":
-        raise ViewError(f"--out {out}: a picture is written as .png, not {out.suffix or 'no suffix'!r}")
+        raise ViewError(f"--out {out}: a picture is written as .png, not {out.suffix or 'a name without suffix'}")
     write_picture(run, index, out)
     return out

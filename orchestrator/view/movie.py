@@ -44,7 +44,7 @@ def write_movie(run: RunData, out: Path, fps: float, show_progress: Optional[boo
     """Write the movie to ``out`` (format by its suffix) through a temporary name; returns the frames."""
     suffix = out.suffix.lower()
     if suffix not in FORMATS:
-        raise ViewError(f"--out {out}: a movie is .mp4 or .gif, not {out.suffix or 'no suffix'!r}")
+        raise ViewError(f"--out {out}: a movie is .mp4 or .gif, not {out.suffix or 'a name without suffix'}")
     exe = ffmpeg_exe() if suffix == ".mp4" else None
     if suffix == ".mp4" and exe is None:
         raise ViewError(f"--out {out}: no ffmpeg to encode MP4 (install ffmpeg or imageio-ffmpeg), or write a .gif")

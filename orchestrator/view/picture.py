@@ -30,7 +30,7 @@ CROP_FACTOR = 1.2
 CROP_GRAINS = 5
 CROP_MIN_M = 5e-3
 MAX_ASPECT = 5.0
-SPEED_FLOOR_M_S = 0.01  # colour scale top when nothing moves
+SPEED_FLOOR_M_S = 0.01  # colour scale top (grains and gas) when nothing moves
 GAS_DECADES = 3.0  # |U| colour scale: its maximum down to 10**-GAS_DECADES of it
 FROZEN = 2
 FROZEN_GREY = (0.62, 0.62, 0.62, 1.0)
@@ -134,7 +134,7 @@ def limits_for(run: RunData, indices: Iterable[int]) -> Limits:
     if run.has_gas:
         gas = GasSpeed(run)
         wanted = {gas.index(run.snapshots[i].time_s) for i in indices}
-        gas_max = max(gas.max_below(j, crop.top) for j in sorted(wanted))
+        gas_max = max([SPEED_FLOOR_M_S] + [gas.max_below(j, crop.top) for j in sorted(wanted)])
     return Limits(crop, max(SPEED_FLOOR_M_S, max(speeds)), gas_max)
 
 
