@@ -170,13 +170,13 @@ def layout_for(crop: Crop, n_bars: int) -> Layout:
         bars = tuple((left + aw + 30 + k * 110, top, 16, ah) for k in range(n_bars))
         width, height = left + aw + 30 + n_bars * 110, top + ah + below
     width = max(width, 720)
-    height += CAPTION_LINE_PX * caption_lines(width)
+    height += CAPTION_LINE_PX * caption_lines(width) + 12  # and the margin under it
     return Layout((width + width % 2, height + height % 2), (left, top, aw, ah), bars, aw >= ah)
 
 
 def caption_lines(width_px: int) -> int:
     """Lines reserved for the caption: it wraps at the image width."""
-    return 2 if width_px >= 1200 else 5
+    return 3 if width_px >= 1200 else 5
 
 
 def wrap_caption(parts: Sequence[str], width_px: int) -> str:
