@@ -156,7 +156,7 @@ def grid_figure(rows: Sequence[tuple[float, float, float, float, float]], out: P
     fig, axes = plt.subplots(1, 3, figsize=(10.0, 3.4))
     axes[0].errorbar(h, [r[1] for r in rows], yerr=[r[2] if math.isfinite(r[2]) else 0.0 for r in rows], fmt="o-",
                      color="k", capsize=3)
-    axes[0].set_ylabel("Q at u* = 0.5 m/s (kg/m/s)")
+    axes[0].set_ylabel("Q over the window, u* = 0.5 m/s (kg/m/s)")
     axes[1].plot(h, [r[3] for r in rows], "o-", color="k")
     axes[1].set_ylabel("lowest u* that moves the bed (m/s)")
     axes[2].plot(h, [r[4] for r in rows], "o-", color="k")
@@ -165,6 +165,9 @@ def grid_figure(rows: Sequence[tuple[float, float, float, float, float]], out: P
     axes[2].legend(fontsize=7)
     for ax in axes:
         ax.set_xscale("log")
+        ax.minorticks_off()
+        ax.set_xticks(h)
+        ax.set_xticklabels([f"{v:g}" for v in h])
         ax.set_xlabel("height of the near-bed rows (d)")
         ax.invert_xaxis()
     _write_csv(out.with_suffix(".csv"), ["row_height_d", "Q_kg_m_s", "Q_sigma", "onset_u_star_m_s", "z0_over_d"],
