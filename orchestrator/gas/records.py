@@ -131,7 +131,11 @@ def read_record(
                 raise ResultReadError(f"{path}: shape ({n}, {m}), expected ({nrows}, {ncols})")
             if int(head["payload_bytes"]) != n * m * 8:
                 raise ResultReadError(f"{path}: payload size {int(head['payload_bytes'])} does not match shape ({n}, {m})")
-            data = np.fromfile(fh, dtype="<f8", count=n * m)
+            # readinto, not np.fromfile: a signal (Ctrl-C) arriving inside np.fromfile on an open
+            # file surfaced as a TypeError instead of the KeyboardInterrupt the run stops on
+            buf = bytearray(n * m * 8)
+            got = fh.readinto(buf)
+            data = np.frombuffer(buf, dtype="<f8", count=got // 8)
     except FileNotFoundError:
         raise ResultReadError(f"{path}: exchange file is missing") from None
     except OSError as exc:
