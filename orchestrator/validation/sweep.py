@@ -26,6 +26,7 @@ from ..placement import FROZEN_TYPE
 from ..scene import Scene, load_scene
 from ..stats.bedwind import wind_over_bed
 from ..stats.steady import detect_steady
+from ..study.metrics import read_transport
 
 MOVING_SPEED_SCALE = 1.0
 """A grain moves when its speed exceeds this many sqrt(g d) (0.057 m/s for 0.33 mm)."""
@@ -135,6 +136,7 @@ def read_sweep(directory: Path) -> Sweep:
             scene = point_scene
         window = _window(row, point_scene)
         run_dir = pdir / "run"
+        series = read_transport(run_dir) if run_dir.is_dir() else None
         points.append(SweepPoint(
             setting=row["setting"],
             u_star_m_s=float(point_scene.gas.u_star_m_s),
@@ -143,8 +145,8 @@ def read_sweep(directory: Path) -> Sweep:
             flux_kg_m_s=_value(row, "Q_kg_m_s"),
             decay_length_m=_value(row, "lambda_m"),
             near_bed_speed_m_s=_value(row, "u_near_bed_m_s"),
-            steady_from_s=_steady_from(run_dir),
-            flux_halves_kg_m_s=_halves(run_dir, window),
+            steady_from_s=_steady_from(series),
+            flux_halves_kg_m_s=_halves(series, window),
             moving_fraction=_moving_fraction(point_scene, run_dir, window[0]),
             z0_fixed_u_star_m_s=_z0(point_scene, run_dir),
             wall_s=_float(row, "wall_s"),
@@ -171,25 +173,17 @@ def _window(row: dict, scene: Scene) -> tuple[float, float]:
     return 0.5 * scene.time.duration_s, scene.time.duration_s
 
 
-def _steady_from(run_dir: Path) -> float:
-    path = run_dir / "transport.csv"
-    if not path.is_file():
+def _steady_from(series: Optional[tuple[np.ndarray, np.ndarray]]) -> float:
+    if series is None or series[0].size < 8:
         return math.nan
-    data = np.genfromtxt(path, delimiter=",", names=True)
-    if data.size < 8:
-        return math.nan
-    names = data.dtype.names
-    st = detect_steady(np.asarray(data[names[0]], float), np.asarray(data[names[1]], float))
+    st = detect_steady(*series)
     return float(st.time_s) if st.reached else math.nan
 
 
-def _halves(run_dir: Path, window: tuple[float, float]) -> tuple[float, float]:
-    path = run_dir / "transport.csv"
-    if not path.is_file():
+def _halves(series: Optional[tuple[np.ndarray, np.ndarray]], window: tuple[float, float]) -> tuple[float, float]:
+    if series is None:
         return math.nan, math.nan
-    data = np.genfromtxt(path, delimiter=",", names=True)
-    names = data.dtype.names
-    t, q = np.asarray(data[names[0]], float), np.asarray(data[names[1]], float)
+    t, q = series
     mid = 0.5 * (window[0] + window[1])
     first = q[(t >= window[0]) & (t < mid)]
     second = q[(t >= mid) & (t <= window[1] + 1e-9)]
