@@ -15,6 +15,9 @@
 #include <fstream>
 #include <sstream>
 
+#include <fcntl.h>
+#include <limits>
+#include <poll.h>
 #include <signal.h>
 #include <sys/stat.h>
 #include <sys/types.h>
@@ -45,6 +48,107 @@ double now()
     timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return double(ts.tv_sec) + 1e-9*double(ts.tv_nsec);
+}
+
+
+double cpuNow()
+{
+    timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9*double(ts.tv_nsec);
+}
+
+
+Doorbell::Doorbell()
+:
+    fd_(-1),
+    wakes_(0),
+    latencySum_(0),
+    latencyMax_(0)
+{}
+
+
+Doorbell::~Doorbell()
+{
+    if (fd_ >= 0)
+    {
+        ::close(fd_);
+    }
+}
+
+
+bool Doorbell::open(const std::string& path)
+{
+    struct stat st;
+    if (::stat(path.c_str(), &st) != 0 || !S_ISFIFO(st.st_mode))
+    {
+        return false;
+    }
+    fd_ = ::open(path.c_str(), O_RDWR | O_NONBLOCK);
+    return fd_ >= 0;
+}
+
+
+void Doorbell::ring() const
+{
+    if (fd_ < 0)
+    {
+        return;
+    }
+    const double t = now();
+    // a full pipe (a reader far behind) drops the ring: the record is there anyway
+    const ssize_t n = ::write(fd_, &t, sizeof(t));
+    (void)n;
+}
+
+
+double Doorbell::drain() const
+{
+    double latest = std::numeric_limits<double>::quiet_NaN();
+    char chunk[512*sizeof(double)];
+    for (;;)
+    {
+        const ssize_t n = ::read(fd_, chunk, sizeof(chunk));
+        if (n < ssize_t(sizeof(double)))
+        {
+            return latest;
+        }
+        // rings are atomic 8-byte writes: the last 8 bytes are the latest
+        std::memcpy(&latest, chunk + n - sizeof(double), sizeof(double));
+    }
+}
+
+
+double Doorbell::wait(double timeoutSeconds) const
+{
+    pollfd p;
+    p.fd = fd_;
+    p.events = POLLIN;
+    p.revents = 0;
+    const int ms = timeoutSeconds > 0 ? int(std::ceil(1e3*timeoutSeconds)) : 0;
+    if (::poll(&p, 1, ms) <= 0)
+    {
+        return std::numeric_limits<double>::quiet_NaN();
+    }
+    return drain();
+}
+
+
+void Doorbell::woke(double rungAt)
+{
+    if (std::isfinite(rungAt))
+    {
+        const double lag = std::max(0.0, now() - rungAt);
+        ++wakes_;
+        latencySum_ += lag;
+        latencyMax_ = std::max(latencyMax_, lag);
+    }
+}
+
+
+double Doorbell::latencyMean() const
+{
+    return wakes_ ? latencySum_/double(wakes_) : std::numeric_limits<double>::quiet_NaN();
 }
 
 
@@ -248,9 +352,48 @@ WaitResult waitForFile
     const std::string& path,
     const std::string& stopPath,
     double timeoutSeconds,
-    long peerPid
+    long peerPid,
+    Doorbell& bell
 )
 {
+    if (bell.isOpen())
+    {
+        if (fileExists(path))
+        {
+            bell.drain();  // the ring of this record, if it came before we looked
+            return waitReady;
+        }
+        const double start = now();
+        double lastPeerCheck = start;
+        for (;;)
+        {
+            const double left = std::max(0.0, start + timeoutSeconds - now());
+            const double rungAt = bell.wait(std::min(0.05, left));
+            if (fileExists(path))
+            {
+                bell.woke(rungAt);
+                return waitReady;
+            }
+            if (fileExists(stopPath))
+            {
+                return fileExists(path) ? waitReady : waitStop;
+            }
+            const double t = now();
+            if (t - lastPeerCheck > 0.05)
+            {
+                lastPeerCheck = t;
+                if (!processAlive(peerPid))
+                {
+                    return waitPeerGone;
+                }
+            }
+            if (t - start > timeoutSeconds)
+            {
+                return waitTimeout;
+            }
+        }
+    }
+
     const double start = now();
     double lastPeerCheck = start;
     long sleepNs = 5000;              // 5 us, doubled up to 0.2 ms

@@ -109,15 +109,49 @@ enum WaitResult
     waitPeerGone    // the coupler process no longer exists
 };
 
-//- Wait for a file with a bounded poll-and-sleep loop: returns as soon as
-//  the file or the stop file exists, when the peer process (pid > 0) is gone,
-//  or after timeoutSeconds.
+//- One end of a doorbell: a named pipe the writer rings (8 bytes: its
+//  CLOCK_MONOTONIC time) after a record is renamed into place, and the reader
+//  blocks on with poll(). Opened read-write and non-blocking, so opening never
+//  waits for the other end and the reader never sees end-of-file. A ring only
+//  says "look now": the record files stay the truth.
+class Doorbell
+{
+    int fd_;
+    long wakes_;
+    double latencySum_;
+    double latencyMax_;
+
+public:
+    Doorbell();
+    ~Doorbell();
+    Doorbell(const Doorbell&) = delete;
+    Doorbell& operator=(const Doorbell&) = delete;
+
+    //- Open the bell at path if it is a named pipe; false (poll instead) if not
+    bool open(const std::string& path);
+    bool isOpen() const { return fd_ >= 0; }
+    void ring() const;
+    //- Empty the pipe; the latest ring's time, NaN if there was none
+    double drain() const;
+    //- Block up to timeoutSeconds for a ring; its time, NaN if none came
+    double wait(double timeoutSeconds) const;
+    //- Count one wake-up that found the record rung at rungAt
+    void woke(double rungAt);
+    long wakes() const { return wakes_; }
+    double latencyMean() const;
+    double latencyMax() const { return latencyMax_; }
+};
+
+//- Wait for a file: on the doorbell when it is open, else with a bounded
+//  poll-and-sleep loop. Returns as soon as the file or the stop file exists,
+//  when the peer process (pid > 0) is gone, or after timeoutSeconds.
 WaitResult waitForFile
 (
     const std::string& path,
     const std::string& stopPath,
     double timeoutSeconds,
-    long peerPid
+    long peerPid,
+    Doorbell& bell
 );
 
 //- True if the process exists and is not a zombie
@@ -127,6 +161,9 @@ bool fileExists(const std::string& path);
 
 //- Wall-clock seconds (monotonic)
 double now();
+
+//- CPU seconds of this process
+double cpuNow();
 
 } // namespace sandExchange
 

@@ -17,15 +17,19 @@ Description
         time directory (default 1, 0, 0) and the solver marches to endTime like
         any OpenFOAM solver.
       -coupled: ONE process for the whole coupled run. Before each fluid step
-        n it waits (bounded poll + sleep) for the coupler's record
+        n it waits (on its doorbell <exchange>/sandFoam.bell, a named pipe the
+        coupler rings; polling when there is none) for the coupler's record
         <exchange>/to_gas.<n>.bin (alpha, Ksl, Sdrag per cell), solves the step
         and writes <exchange>/from_gas.<n>.bin (U, p, nuEff, k, epsilon per
         cell). At start it writes <exchange>/mesh.bin (cell centres, volumes)
-        and from_gas.<n0>.bin with the initial state. It stops cleanly when
+        and from_gas.<n0>.bin with the initial state, ringing
+        <exchange>/coupler.bell after each record. It stops cleanly when
         <exchange>/stop appears, and exits non-zero with a clear message when
         the coupler is gone (its pid from -couplerPid or <exchange>/coupler.pid
         no longer exists) or sends nothing within -timeout seconds.
     Time directories are written at the controlDict interval in both modes.
+    At the end of a coupled run it writes <case>/profile.sandFoam.json: where
+    its steps went (waiting, reading, setting the fields, solving, writing).
     The protocol is documented in docs/exchange-protocol.md.
 
     The turbulence model is the standard single-phase one, solved on the
@@ -81,6 +85,59 @@ void fillFromGas
 }
 
 } // namespace
+
+
+//- profile.sandFoam.json: where the coupled steps went (the Python side reads it)
+static void writeProfile
+(
+    const std::string& path,
+    label steps,
+    double tWait,
+    double cpuWait,
+    double tRead,
+    double tSet,
+    double tSolve,
+    double tTimeDir,
+    double tWrite,
+    const sandExchange::Doorbell& inbox
+)
+{
+    const std::string tmp = path + ".tmp";
+    {
+        std::ofstream os(tmp.c_str());
+        os.precision(9);
+        auto phase = [&](const char* name, double wall, double cpu, bool last)
+        {
+            os  << "  \"" << name << "\": {\"wall_s\": " << wall << ", \"cpu_s\": ";
+            if (cpu < 0)
+            {
+                os  << "null";
+            }
+            else
+            {
+                os  << cpu;
+            }
+            os  << ", \"count\": " << steps << "}" << (last ? "\n" : ",\n");
+        };
+        os  << "{\"process\": \"sandFoam\", \"fluid_steps\": " << steps
+            << ", \"phases\": {\n";
+        phase("wait", tWait, cpuWait, false);
+        phase("read", tRead, -1, false);
+        phase("set_fields", tSet, -1, false);
+        phase("solve", tSolve, -1, false);
+        phase("time_directory", tTimeDir, -1, false);
+        phase("write", tWrite, -1, true);
+        os  << "}, \"wake\": {";
+        if (inbox.isOpen())
+        {
+            os  << "\"wakes\": " << inbox.wakes() << ", \"latency_mean_s\": "
+                << (inbox.wakes() ? inbox.latencyMean() : 0.0)
+                << ", \"latency_max_s\": " << inbox.latencyMax();
+        }
+        os  << "}}\n";
+    }
+    std::rename(tmp.c_str(), path.c_str());
+}
 
 
 int main(int argc, char *argv[])
@@ -167,9 +224,14 @@ int main(int argc, char *argv[])
         word(turbulence->lookup("simulationType")) != "laminar";
     const std::uint32_t outFlags = turbulent ? sandExchange::flagTurbulent : 0u;
 
-    // cumulative wall-clock timers (s) of the coupled mode
-    double tWait = 0, tRead = 0, tWrite = 0, tSolve = 0;
+    // cumulative wall-clock timers (s) of the coupled mode, and the CPU burnt waiting
+    double tWait = 0, tRead = 0, tWrite = 0, tSolve = 0, tSet = 0, tTimeDir = 0;
+    double cpuWait = 0;
     label nCoupledSteps = 0;
+    // the doorbells: this process waits on sandFoam.bell and rings coupler.bell
+    // (absent: poll the directory)
+    sandExchange::Doorbell inbox;
+    sandExchange::Doorbell outbox;
 
     auto writeFromGas = [&](const label step)
     {
@@ -187,6 +249,7 @@ int main(int argc, char *argv[])
         {
             FatalErrorInFunction << err << exit(FatalError);
         }
+        outbox.ring();
         tWrite += sandExchange::now() - t0;
     };
 
@@ -217,9 +280,13 @@ int main(int argc, char *argv[])
                 pidFile >> couplerPid;
             }
         }
+        inbox.open(exchDir/"sandFoam.bell");
+        outbox.open(exchDir/"coupler.bell");
         Info<< "Coupled mode: exchange directory " << exchDir
             << ", coupler pid " << couplerPid
-            << ", time-out " << timeout << " s" << nl << endl;
+            << ", time-out " << timeout << " s, "
+            << (inbox.isOpen() && outbox.isOpen() ? "doorbells" : "polling")
+            << nl << endl;
 
         // mesh record: cell centres and volumes
         const volVectorField& C = mesh.C();
@@ -267,9 +334,11 @@ int main(int argc, char *argv[])
             const std::string inPath =
                 exchDir/sandExchange::stepFileName("to_gas", next);
             double t0 = sandExchange::now();
+            const double c0 = sandExchange::cpuNow();
             const sandExchange::WaitResult res =
-                sandExchange::waitForFile(inPath, stopPath, timeout, couplerPid);
+                sandExchange::waitForFile(inPath, stopPath, timeout, couplerPid, inbox);
             tWait += sandExchange::now() - t0;
+            cpuWait += sandExchange::cpuNow() - c0;
 
             if (res == sandExchange::waitStop)
             {
@@ -363,6 +432,7 @@ int main(int argc, char *argv[])
                     gSum(dAlphadt.primitiveField()*mesh.V())/gSum(mesh.V());
                 dAlphadt.primitiveFieldRef() -= mean;
             }
+            tSet += sandExchange::now() - t0;
         }
         else
         {
@@ -414,6 +484,7 @@ int main(int argc, char *argv[])
         // The time directory is complete before the coupler hears of this step, so a
         // checkpoint the coupler commits never names a half-written directory. The last
         // step is always written: a run's final checkpoint names it.
+        const double tDir0 = sandExchange::now();
         if (runTime.value() > runTime.endTime().value() - 0.5*runTime.deltaTValue())
         {
             runTime.writeNow();
@@ -422,6 +493,7 @@ int main(int argc, char *argv[])
         {
             runTime.write();
         }
+        tTimeDir += sandExchange::now() - tDir0;
 
         if (coupled)
         {
@@ -445,6 +517,11 @@ int main(int argc, char *argv[])
         Info<< "sandFoam coupled timing: steps " << nCoupledSteps
             << " wait " << tWait << " s read " << tRead
             << " s write " << tWrite << " s solve " << tSolve << " s" << endl;
+        writeProfile
+        (
+            runTime.path()/"profile.sandFoam.json", nCoupledSteps,
+            tWait, cpuWait, tRead, tSet, tSolve, tTimeDir, tWrite, inbox
+        );
     }
 
     Info<< "End\n" << endl;

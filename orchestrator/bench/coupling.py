@@ -1,20 +1,27 @@
 """Coupling overhead: a coupled run against the DEM alone and the gas alone on the same steps.
 
-    python -m orchestrator.bench.coupling [--steps N] [--seed-size]
+    sandstorm bench coupling [--seed-size]
+    python -m orchestrator.bench.coupling [--steps N] [--seed-size] [--out FILE.json]
 
 For a scene and N fluid steps it measures, in one process:
 
-- coupled: the coupler loop of ``run_coupled`` (start-up excluded: both codes are up);
-- DEM alone: LIGGGHTS running the same particles for N x k steps with the dry deck,
-  timed from two runs of different length so start-up cancels;
-- gas alone: sandFoam standalone for N steps on the same mesh, likewise from two runs;
+- coupled: the coupler loop of ``run_coupled`` (start-up excluded: both codes are up), with
+  each schedule;
+- DEM alone: LIGGGHTS running the same particles for N x k steps with the dry deck
+  (LIGGGHTS' own loop time);
+- gas alone: sandFoam standalone for N steps on the same mesh, from two runs of different
+  length so that start-up cancels;
 
-and prints overhead = (coupled - DEM - gas) / (DEM + gas), the target being <= 10%.
+then prints the profile of each coupled run (ms per fluid step in the coupler, the LIGGGHTS
+worker and sandFoam: docs/coupling-speed.md) and the two ratios of issue-14's targets:
+sequential / (DEM + gas) <= 1.10 on every scene and concurrent / max(DEM, gas) <= 1.25 on
+the seed-sized bed.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import re
 import tempfile
 import time
@@ -22,6 +29,7 @@ from pathlib import Path
 
 from ..coupling.coupler import run_coupled
 from ..dem.liggghts.runner import LiggghtsSolver
+from ..exchange.profile import read_profile
 from ..scene import Scene, load_scene, scene_from_dict
 
 LOOP_RE = re.compile(r"Loop time of ([0-9.eE+-]+) on")
@@ -79,7 +87,10 @@ def coupled_loop(scene: Scene, work: Path, steps: int, dem: str = "liggghts") ->
     run.mkdir(parents=True, exist_ok=True)
     r = run_coupled(scene, run, dem, max_fluid_steps=steps)
     t = r.timing
-    return {"loop_s": t.prepare_s + t.gas_s + t.dem_s, "prepare_s": t.prepare_s, "gas_s": t.gas_s, "dem_s": t.dem_s}
+    profiles = {name: read_profile(where, name) for name, where in
+                (("coupler", run), ("liggghts", run), ("sandFoam", run / "gas"))}
+    return {"loop_s": t.prepare_s + t.gas_s + t.dem_s + t.bookkeeping_s, "prepare_s": t.prepare_s + t.bookkeeping_s,
+            "gas_s": t.gas_s, "dem_s": t.dem_s, "profiles": profiles}
 
 
 def bench(scene: Scene, steps: int) -> list[dict]:
@@ -96,8 +107,51 @@ def bench(scene: Scene, steps: int) -> list[dict]:
             rows.append({"scene": scene.name, "schedule": schedule, "particles": scene.particles.count,
                          "fluid_steps": steps, "coupled_s": coupled["loop_s"], "dem_alone_s": dem,
                          "gas_alone_s": gas, "overhead": (coupled["loop_s"] - dem - gas) / (dem + gas),
-                         "coupler_own_s": coupled["prepare_s"]})
+                         "coupler_own_s": coupled["prepare_s"], "profiles": coupled["profiles"]})
     return rows
+
+
+SEQUENTIAL_TARGET = 1.10
+CONCURRENT_TARGET = 1.25
+
+
+def ratios(rows: list[dict]) -> list[tuple[str, float, float, bool]]:
+    """(what, measured ratio, target, within) of issue-14's targets, from one bench."""
+    out = []
+    for r in rows:
+        if r["schedule"] == "sequential":
+            x = r["coupled_s"] / (r["dem_alone_s"] + r["gas_alone_s"])
+            out.append((f"{r['scene']}: sequential / (DEM alone + gas alone)", x, SEQUENTIAL_TARGET,
+                        x <= SEQUENTIAL_TARGET))
+        elif r["particles"] >= 10000:
+            x = r["coupled_s"] / max(r["dem_alone_s"], r["gas_alone_s"])
+            out.append((f"{r['scene']}: concurrent / max(DEM alone, gas alone)", x, CONCURRENT_TARGET,
+                        x <= CONCURRENT_TARGET))
+    return out
+
+
+def profile_lines(row: dict) -> list[str]:
+    """The per-process profile of one coupled run, in ms per fluid step."""
+    n = max(row["fluid_steps"], 1)
+    lines = [f"profile of {row['scene']} ({row['schedule']}), ms per fluid step (CPU ms of the waits):"]
+    for process in ("coupler", "liggghts", "sandFoam"):
+        prof = row["profiles"].get(process)
+        if not prof:
+            lines.append(f"  {process:9s} (no profile written)")
+            continue
+        parts = []
+        for name, ph in prof["phases"].items():
+            cpu = ph.get("cpu_s")
+            extra = f" (cpu {1e3 * cpu / n:.2f})" if name.endswith("wait") and cpu is not None else ""
+            parts.append(f"{name} {1e3 * ph['wall_s'] / n:.2f}{extra}")
+        lines.append(f"  {process:9s} " + ", ".join(parts))
+        wakes = prof.get("wake") or {}
+        for side, w in ([("", wakes)] if "wakes" in wakes else wakes.items()):
+            if isinstance(w, dict) and w.get("wakes"):
+                label = f"{side} " if side else ""
+                lines.append(f"  {'':9s} {label}doorbell: {w['wakes']} wake-ups, latency mean"
+                             f" {1e6 * w['latency_mean_s']:.0f} us, max {1e6 * w['latency_max_s']:.0f} us")
+    return lines
 
 
 def main(argv=None) -> int:
@@ -105,6 +159,7 @@ def main(argv=None) -> int:
     ap.add_argument("--scene", default="cases/quickstart")
     ap.add_argument("--steps", type=int, default=500)
     ap.add_argument("--seed-size", action="store_true", help="also the seed-sized bed (11,000 particles)")
+    ap.add_argument("--out", type=Path, help="also write the rows, profiles and ratios as JSON")
     args = ap.parse_args(argv)
     base = load_scene(args.scene)
     scenes = [base] + ([seed_sized(base)] if args.seed_size else [])
@@ -123,6 +178,17 @@ def main(argv=None) -> int:
     print("\noverhead = (coupled - DEM alone - gas alone) / (DEM alone + gas alone); target <= 10%")
     print("sequential: gas step, then DEM (exchange balanced every step); concurrent: both at once on two"
           " cores, the DEM one gas step behind (balanced over the run)")
+    print()
+    for r in rows:
+        print("\n".join(profile_lines(r)))
+    print("\ntargets:")
+    measured = ratios(rows)
+    for what, x, target, ok in measured:
+        print(f"  {what:62s} {x:6.2f}  target <= {target:.2f}  {'met' if ok else 'NOT met'}")
+    if args.out is not None:
+        args.out.write_text(json.dumps({"steps": args.steps, "rows": rows,
+                                        "ratios": [dict(zip(("what", "ratio", "target", "met"), m)) for m in measured]},
+                                       indent=1) + "\n")
     return 0
 
 

@@ -48,6 +48,8 @@ import numpy as np
 from ..dem.base import DemPeer
 from ..dem.registry import make_peer
 from ..errors import SandstormError, SolverFailed
+from ..exchange.location import place_for
+from ..exchange.profile import StepProfile
 from ..output.incomplete import aside_note, set_aside_incomplete
 from ..rundir import RunDir, write_atomic
 from ..scene import Scene
@@ -67,6 +69,8 @@ class CouplingTiming:
     gas_s: float = 0.0
     dem_s: float = 0.0
     startup_s: float = 0.0
+    bookkeeping_s: float = 0.0
+    """the checks of each new state, Q samples, transport.csv, checkpoints and the progress line"""
     extra: dict = field(default_factory=dict)
 
 
@@ -198,30 +202,36 @@ def run_coupled(
     t_start = time.perf_counter()
     state = CouplerState.fresh(mesh.n_cells)
     restore = None
+    place = place_for(run_dir)
     if restart:
         restore, info = checkpoint.for_restart(run_dir, scene, dem)
         checkpoint.prune_after(run_dir, info, GasSolver.case_dir(run_dir))
         checkpoint.set_aside_logs(run_dir, info.step)
         state = CouplerState.load(restore, info.step)
         if gas is None:
-            gas = GasSolver(scene, options=case_options(scene, start_time=info.gas_time))
+            gas = GasSolver(scene, options=case_options(scene, start_time=info.gas_time), exchange_dir=place.gas)
     if gas is None:
-        gas = GasSolver(scene)
-    gas.write_input(run_dir)
+        gas = GasSolver(scene, exchange_dir=place.gas)
     if peer is None:
-        peer = make_peer(dem, scene, run_dir)
-    peer.write_input()
-    loop = CouplerLoop(scene, run_dir, dem, mesh, gas, peer, cadence, state, progress, live)
+        peer = make_peer(dem, scene, run_dir, exchange_dir=place.dem)
+    loop = None
     try:
+        gas.write_input(run_dir)
+        peer.write_input()
+        loop = CouplerLoop(scene, run_dir, dem, mesh, gas, peer, cadence, state, progress, live)
         loop.run(t_start, restore)
     except BaseException as exc:
-        loop.fail(exc)
+        if loop is not None:
+            loop.fail(exc)
         raise
     finally:
-        loop.close()
+        if loop is not None:
+            loop.close()
+        place.release()
     transport = state.transport()
     _write_transport(run_dir, transport)
     loop.timing.extra = {"gas_exchange": _gas_timing(gas), "dem_exchange": dict(peer.timing)}
+    coupler_profile(loop.timing).write(run_dir)
     return CoupledResult(
         run_dir=run_dir,
         dem=dem,
@@ -260,7 +270,9 @@ class CouplerLoop:
         for n in range(self.state.step + 1, self.cadence.last + 1):
             self.n = n
             step(n).add_to(self.timing)
+            t0 = time.perf_counter()
             self.after_step(n)
+            self.timing.bookkeeping_s += time.perf_counter() - t0
         self.peer.stop()
         self.gas.stop()
 
@@ -405,9 +417,27 @@ def in_plane(u_cells: np.ndarray, two_d: bool) -> np.ndarray:
     return out
 
 
+def coupler_profile(timing: CouplingTiming) -> StepProfile:
+    """The coupler's side of the step profile (docs/coupling-speed.md): its own work, and the
+    write, wait and read of each exchange."""
+    prof = StepProfile("coupler")
+    prof.steps = timing.fluid_steps
+    prof.add("feed_and_drag", timing.prepare_s, float("nan"), timing.fluid_steps)
+    prof.add("bookkeeping", timing.bookkeeping_s, float("nan"), timing.fluid_steps)
+    for side in ("gas", "dem"):
+        t = timing.extra.get(f"{side}_exchange", {})
+        for what in ("write", "wait", "read"):
+            if f"{what}_s" in t:
+                prof.add(f"{side}_{what}", t[f"{what}_s"], t.get("wait_cpu_s", float("nan")) if what == "wait"
+                         else float("nan"), timing.fluid_steps)
+        prof.wake[side] = t.get("wake", {})
+    return prof
+
+
 def _gas_timing(gas) -> dict:
     t = gas.timing
-    return {"steps": t.steps, "write_s": t.write_s, "wait_s": t.wait_s, "read_s": t.read_s}
+    return {"steps": t.steps, "write_s": t.write_s, "wait_s": t.wait_s, "wait_cpu_s": t.wait_cpu_s,
+            "read_s": t.read_s, "wake": dict(t.wake)}
 
 
 def _write_transport(run_dir: Path, rows: np.ndarray) -> None:
@@ -422,6 +452,7 @@ def _write_pids(run_dir: Path, gas, peer) -> None:
         "sandFoam": gas.proc.pid if gas.proc is not None else None,
         "dem": peer.pid,
         "dem_solver": peer.name,
+        "gas_exchange": str(gas.exchange.dir) if getattr(gas, "exchange", None) is not None else None,
     }
     write_atomic(RunDir(run_dir).pids_json, json.dumps(rec) + "\n")
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from importlib import import_module
 from pathlib import Path
+from typing import Optional
 
 from ..errors import SandstormError
 from ..scene import Scene
@@ -39,9 +40,10 @@ def make_solver(name: str, scene: Scene, **kwargs) -> DemSolver:
     return _load(name, "solver")(scene, **kwargs)
 
 
-def make_peer(name: str, scene: Scene, run_dir: Path) -> DemPeer:
-    """The DEM ``name`` as the coupler's peer in ``run_dir``."""
-    return _load(name, "peer")(scene, Path(run_dir))
+def make_peer(name: str, scene: Scene, run_dir: Path, exchange_dir: Optional[Path] = None) -> DemPeer:
+    """The DEM ``name`` as the coupler's peer in ``run_dir``; a DEM in its own process exchanges
+    through ``exchange_dir`` (default: in the run directory)."""
+    return _load(name, "peer")(scene, Path(run_dir), exchange_dir=exchange_dir)
 
 
 def _load(name: str, role: str):

@@ -4,13 +4,14 @@ file exchange through which the coupler drives it one fluid step at a time.
     profile   where sandFoam and the OpenFOAM tools are, and their environment
     case      the OpenFOAM case of a scene, rendered from templates/openfoam/
     mesh      cell centres and volumes of the case's block mesh (numpy)
-    exchange  the binary exchange records (docs/exchange-protocol.md)
+    exchange  the exchange directory with sandFoam: record kinds, columns, doorbells
     foamio    reading OpenFOAM ASCII fields of the time directories
     solver    GasSolver: write_input, execute (one persistent process), step, stop, read_results
 """
 
 from .case import CaseOptions, KEpsilonCoeffs, SolverControls, case_options, render_case
-from .records import FROM_GAS_COLUMNS, MESH_COLUMNS, TO_GAS_COLUMNS, Exchange, Record
+from ..exchange.records import Record
+from .exchange import FROM_GAS_COLUMNS, MESH_COLUMNS, TO_GAS_COLUMNS, Exchange
 from .profile import OpenFOAMProfile
 from .solver import GasResults, GasSolver, GasState
 

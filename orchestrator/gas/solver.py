@@ -28,7 +28,9 @@ from ..errors import ResultReadError, SetupError, SolverFailed
 from ..rundir import RunDir
 from ..scene import Scene
 from .case import CaseOptions, FieldValue, case_options, render_case, write_case
-from .records import FLAG_TURBULENT, Exchange, Record, wait_for_file
+from ..exchange.records import Record
+from ..exchange.wait import wait_for_file
+from .exchange import FLAG_TURBULENT, Exchange
 from .foamio import read_internal_field, time_dirs
 from .mesh import BlockMesh, block_mesh
 from .profile import OpenFOAMProfile
@@ -109,8 +111,12 @@ class ExchangeTiming:
     steps: int = 0
     write_s: float = 0.0
     wait_s: float = 0.0
+    wait_cpu_s: float = 0.0
+    """CPU time the coupler burnt while waiting for sandFoam"""
     read_s: float = 0.0
     per_step: list = field(default_factory=list)  # round trip of each step (s)
+    wake: dict = field(default_factory=dict)
+    """the coupler's doorbell: wake-ups and their latency after sandFoam rang (empty: polled)"""
 
 
 class GasSolver:
@@ -271,12 +277,12 @@ class GasSolver:
     def _receive(self, step: int, timeout_s: float, timed: bool = True) -> GasState:
         assert self.exchange is not None
         path = self.exchange.from_gas(step)
-        t0 = time.perf_counter()
-        # sleep through most of the solve (the fastest recent step) before polling finely
+        t0, c0 = time.perf_counter(), time.process_time()
+        # without a doorbell: sleep through most of the solve (the fastest recent step), then poll
         recent = self.timing.per_step[-20:]
         expect = 0.8 * (min(recent) - self._send_s) if recent else 0.0
-        outcome = wait_for_file(path, timeout_s, self._alive, expect_s=max(0.0, expect))
-        t1 = time.perf_counter()
+        outcome = wait_for_file(path, timeout_s, self._alive, bell=self.exchange.inbox, expect_s=max(0.0, expect))
+        t1, c1 = time.perf_counter(), time.process_time()
         if outcome == "dead":
             rc = self.proc.poll() if self.proc else None
             self._close()
@@ -288,6 +294,7 @@ class GasSolver:
         t2 = time.perf_counter()
         if timed:
             self.timing.wait_s += t1 - t0
+            self.timing.wait_cpu_s += c1 - c0
             self.timing.read_s += t2 - t1
         self.current_step = step
         return GasState.from_record(rec)
@@ -325,6 +332,10 @@ class GasSolver:
         self._close()
 
     def _close(self) -> None:
+        if self.exchange is not None and (self.proc is None or self.proc.poll() is not None):
+            if self.exchange.inbox is not None:
+                self.timing.wake = self.exchange.inbox.stats()
+            self.exchange.close()
         if self._log_handle is not None:
             self._log_handle.close()
             self._log_handle = None

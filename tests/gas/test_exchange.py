@@ -10,7 +10,9 @@ import numpy as np
 import pytest
 
 from orchestrator.errors import ResultReadError
-from orchestrator.gas import records as ex
+from orchestrator.exchange import records as ex
+from orchestrator.exchange.wait import wait_for_file
+from orchestrator.gas.exchange import Exchange
 
 
 def test_header_is_64_bytes_little_endian(tmp_path):
@@ -91,22 +93,91 @@ def test_wait_for_file_outcomes(tmp_path):
     t = threading.Thread(target=later)
     t.start()
     t0 = time.monotonic()
-    assert ex.wait_for_file(path, 5.0) == "ready"
+    assert wait_for_file(path, 5.0) == "ready"
     assert time.monotonic() - t0 < 1.0
     t.join()
     t0 = time.monotonic()
-    assert ex.wait_for_file(tmp_path / "never.bin", 0.3) == "timeout"
+    assert wait_for_file(tmp_path / "never.bin", 0.3) == "timeout"
     assert 0.3 <= time.monotonic() - t0 < 1.5
     t0 = time.monotonic()
-    assert ex.wait_for_file(tmp_path / "never.bin", 30.0, alive=lambda: False) == "dead"
+    assert wait_for_file(tmp_path / "never.bin", 30.0, alive=lambda: False) == "dead"
     assert time.monotonic() - t0 < 1.0
 
 
 def test_exchange_dir_prepare_clears_stale_records(tmp_path):
-    e = ex.Exchange(tmp_path / "exchange")
+    e = Exchange(tmp_path / "exchange")
     e.prepare()
     e.write_to_gas(1, np.ones(4), np.zeros(4), (0.0, 0.0, 0.0), time=0.1)
     e.request_stop()
     e.prepare(coupler_pid=os.getpid())
     assert not e.to_gas(1).exists() and not e.stop_file.exists()
     assert e.pid_file.read_text().strip() == str(os.getpid())
+
+
+def test_doorbell_wakes_the_waiter_at_once_and_burns_no_cpu(tmp_path):
+    """A reader blocked on its bell wakes when the writer rings after the rename, measures the
+    lag, and spends (almost) no CPU while it waits."""
+    from orchestrator.exchange.doorbell import Doorbell, bell_path, make_bells
+
+    assert make_bells(tmp_path, ["reader"])
+    path = tmp_path / "late.bin"
+    reader = Doorbell(bell_path(tmp_path, "reader"))
+    writer = Doorbell(bell_path(tmp_path, "reader"))
+
+    def later():
+        time.sleep(0.3)
+        ex.write_record(path, ex.KIND_TO_GAS, 1, np.ones((2, 5)))
+        writer.ring()
+
+    t = threading.Thread(target=later)
+    t.start()
+    w0, c0 = time.monotonic(), time.process_time()
+    assert wait_for_file(path, 5.0, alive=lambda: True, bell=reader) == "ready"
+    waited, cpu = time.monotonic() - w0, time.process_time() - c0
+    t.join()
+    assert 0.29 <= waited < 1.0
+    assert cpu < 0.05 * waited, f"waiting burnt {cpu:.4f} s CPU in {waited:.3f} s"
+    stats = reader.stats()
+    assert stats["wakes"] == 1 and 0 <= stats["latency_max_s"] < 0.1
+    # a ring that came before the wait (the record already there) is drained, not counted later
+    path2 = tmp_path / "early.bin"
+    ex.write_record(path2, ex.KIND_TO_GAS, 2, np.ones((2, 5)))
+    writer.ring()
+    assert wait_for_file(path2, 5.0, bell=reader) == "ready"
+    assert np.isnan(reader.wait(0.0)), "the early ring must have been drained"
+    reader.close()
+    writer.close()
+
+
+def test_doorbell_wait_still_sees_a_dead_peer_and_times_out(tmp_path):
+    from orchestrator.exchange.doorbell import Doorbell, bell_path, make_bells
+
+    assert make_bells(tmp_path, ["r"])
+    bell = Doorbell(bell_path(tmp_path, "r"))
+    t0 = time.monotonic()
+    assert wait_for_file(tmp_path / "never.bin", 30.0, alive=lambda: False, bell=bell) == "dead"
+    assert time.monotonic() - t0 < 1.0
+    t0 = time.monotonic()
+    assert wait_for_file(tmp_path / "never.bin", 0.3, bell=bell) == "timeout"
+    assert 0.3 <= time.monotonic() - t0 < 1.5
+    bell.close()
+
+
+def test_no_bell_where_there_is_no_named_pipe(tmp_path):
+    from orchestrator.exchange.doorbell import Doorbell
+
+    (tmp_path / "x.bell").write_text("not a pipe")
+    assert Doorbell.open(tmp_path / "x.bell") is None
+    assert Doorbell.open(tmp_path / "missing.bell") is None
+
+
+def test_exchange_prepare_makes_both_bells(tmp_path):
+    from orchestrator.exchange.doorbell import is_bell
+
+    e = Exchange(tmp_path / "exchange")
+    e.prepare()
+    assert is_bell(e.dir / "sandFoam.bell") and is_bell(e.dir / "coupler.bell")
+    assert e.inbox is not None and e.outbox is not None
+    e.close()
+    e.prepare(bells=False)
+    assert e.inbox is None and not (e.dir / "sandFoam.bell").exists()

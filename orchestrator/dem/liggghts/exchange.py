@@ -1,6 +1,6 @@
 """The file exchange between the coupler and a DEM process, each fluid step.
 
-Same record format as the gas exchange (``orchestrator.gas.records``: 64-byte header
+Same record format as the gas exchange (``orchestrator.exchange.records``: 64-byte header
 with magic, version, kind, step, shape; little-endian float64; written under a temporary
 name and renamed). Per fluid step n:
 
@@ -9,23 +9,28 @@ name and renamed). Per fluid step n:
 - the coupler writes ``to_dem.<n>.bin``: (N, 3) force on each particle (same id order),
   held for the fluid step's DEM steps; the DEM then writes ``from_dem.<n>.bin``.
 
-Each side waits for the other's file with a bounded wait that also watches the peer's
-process; a ``stop`` file ends the DEM cleanly. Consumed files are deleted by the reader.
+Each writer rings the reader's doorbell (``dem.bell``, ``coupler.bell``, made by the
+coupler's ``prepare``; without them both sides poll), each reader waits on its own bell with
+a bounded wait that also watches the peer's process; a ``stop`` file (rung like a record)
+ends the DEM cleanly. Consumed files are deleted by the reader.
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Callable, Literal, Optional
 
 import numpy as np
 
 from ...errors import ResultReadError
-from ...gas.records import STOP_FILE, read_record, step_file, wait_for_file, write_record
+from ...exchange.doorbell import Doorbell, bell_path, bells_wanted, make_bells
+from ...exchange.records import KIND_FROM_DEM, KIND_TO_DEM, STOP_FILE, read_record, step_file, write_record
+from ...exchange.wait import wait_for_file
 
-KIND_TO_DEM = 4
-KIND_FROM_DEM = 5
 FROM_DEM_COLUMNS = ("id", "x", "y", "z", "vx", "vy", "vz")
+DEM_READER = "dem"
+COUPLER_READER = "coupler"
 
 
 def restart_file_name(step: int) -> str:
@@ -34,16 +39,34 @@ def restart_file_name(step: int) -> str:
 
 
 class DemExchange:
-    """The exchange directory between the coupler and one DEM process."""
+    """The exchange directory between the coupler and one DEM process, seen from one side."""
 
-    def __init__(self, directory: Path):
+    def __init__(self, directory: Path, side: Literal["coupler", "dem"] = "coupler"):
         self.dir = Path(directory)
+        self.side = side
+        self.inbox: Optional[Doorbell] = None
+        self.outbox: Optional[Doorbell] = None
 
-    def prepare(self) -> None:
+    def prepare(self, bells: Optional[bool] = None) -> None:
+        """(The coupler, before starting the DEM.) Empty the directory and make the bells."""
+        self.close()
         self.dir.mkdir(parents=True, exist_ok=True)
         for f in self.dir.iterdir():
-            if f.is_file():
+            if f.is_file() or f.is_fifo():
                 f.unlink()
+        if bells_wanted() if bells is None else bells:
+            make_bells(self.dir, (DEM_READER, COUPLER_READER))
+        self.open_bells()
+
+    def open_bells(self) -> None:
+        """Open this side's bells where the directory has them (else both sides poll)."""
+        mine, theirs = (COUPLER_READER, DEM_READER) if self.side == "coupler" else (DEM_READER, COUPLER_READER)
+        self.inbox = Doorbell.open(bell_path(self.dir, mine))
+        self.outbox = Doorbell.open(bell_path(self.dir, theirs))
+
+    def ring(self) -> None:
+        if self.outbox is not None:
+            self.outbox.ring()
 
     def to_dem(self, step: int) -> Path:
         return self.dir / step_file("to_dem", step)
@@ -61,6 +84,7 @@ class DemExchange:
         data[:, 1:4] = x
         data[:, 4:7] = v
         write_record(self.from_dem(step), KIND_FROM_DEM, step, data, time=time)
+        self.ring()
 
     def read_state(self, step: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
         rec = read_record(self.from_dem(step), kind=KIND_FROM_DEM, step=step, nrows=n, ncols=len(FROM_DEM_COLUMNS))
@@ -72,11 +96,24 @@ class DemExchange:
 
     def write_forces(self, step: int, force: np.ndarray, time: float) -> None:
         write_record(self.to_dem(step), KIND_TO_DEM, step, np.asarray(force, float), time=time)
+        self.ring()
 
     def read_forces(self, step: int, n: int) -> np.ndarray:
         rec = read_record(self.to_dem(step), kind=KIND_TO_DEM, step=step, nrows=n, ncols=3)
         self.to_dem(step).unlink()
         return rec.data
 
+    def request_stop(self) -> None:
+        tmp = self.dir / ".stop.tmp"
+        tmp.write_text("stop\n")
+        os.replace(tmp, self.stop_file)
+        self.ring()
+
     def wait(self, path: Path, timeout_s: float, alive: Optional[Callable[[], bool]] = None) -> str:
-        return wait_for_file(path, timeout_s, alive)
+        return wait_for_file(path, timeout_s, alive, bell=self.inbox)
+
+    def close(self) -> None:
+        for bell in (self.inbox, self.outbox):
+            if bell is not None:
+                bell.close()
+        self.inbox = self.outbox = None

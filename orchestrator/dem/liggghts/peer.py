@@ -36,14 +36,14 @@ class LiggghtsPeer:
     name = "liggghts"
     label = "LIGGGHTS"
 
-    def __init__(self, scene: Scene, run_dir: Path, timeout_s: float = 120.0):
+    def __init__(self, scene: Scene, run_dir: Path, timeout_s: float = 120.0, exchange_dir: Path | None = None):
         self.scene = scene
         self.run_dir = Path(run_dir)
         self.timeout_s = timeout_s
-        self.exchange = DemExchange(RunDir(self.run_dir).dem_exchange)
+        self.exchange = DemExchange(exchange_dir if exchange_dir is not None else RunDir(self.run_dir).dem_exchange)
         self.proc: ManagedProcess | None = None
         self.n = particle_total(scene)
-        self.timing = {"write_s": 0.0, "wait_s": 0.0, "read_s": 0.0}
+        self.timing = {"write_s": 0.0, "wait_s": 0.0, "wait_cpu_s": 0.0, "read_s": 0.0}
 
     @property
     def log_file(self) -> Path:
@@ -99,9 +99,10 @@ class LiggghtsPeer:
 
     def _receive(self, step: int):
         path = self.exchange.from_dem(step)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         outcome = self.exchange.wait(path, self.timeout_s, self._alive)
         t1 = time.perf_counter()
+        self.timing["wait_cpu_s"] += time.process_time() - c0
         if outcome != "ready":
             rc = self.proc.poll() if self.proc else None
             t = step * self.scene.coupling.fluid_dt_s
@@ -139,8 +140,7 @@ class LiggghtsPeer:
         if self.proc is None:
             return
         if self.proc.poll() is None:
-            (self.exchange.dir / ".stop.tmp").write_text("stop\n")
-            os.replace(self.exchange.dir / ".stop.tmp", self.exchange.stop_file)
+            self.exchange.request_stop()
             try:
                 self.proc.wait(timeout_s)
             except Exception:
@@ -151,6 +151,9 @@ class LiggghtsPeer:
         if self.proc is not None:
             self.proc.stop()
             self.proc = None
+        if self.exchange.inbox is not None:
+            self.timing["wake"] = self.exchange.inbox.stats()
+        self.exchange.close()
         if getattr(self, "_log", None) is not None:
             self._log.close()
             self._log = None

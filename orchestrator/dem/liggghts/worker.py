@@ -9,8 +9,11 @@ each fluid step waits for the coupler's forces, sets them, advances K DEM steps 
 the new state. A restart reads a deck that continues from a restart file and starts
 counting at fluid step N0. Every M fluid steps and after the last one it writes the
 LIGGGHTS restart file ``dem-<n>.restart`` (before the state of that step, so the file is
-complete when the coupler sees the state) for the coupler's checkpoint. It stops cleanly on the coupler's stop file, and exits with a message in
-log.liggghts when the coupler is gone, a particle is lost or a value is not finite.
+complete when the coupler sees the state) for the coupler's checkpoint. It stops cleanly on
+the coupler's stop file, and exits with a message in log.liggghts when the coupler is gone, a
+particle is lost or a value is not finite. On any exit it writes ``profile.liggghts.json``:
+where its fluid steps went (waiting, reading, setting the drag, LIGGGHTS' own steps, taking
+positions and velocities, writing the state).
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...gas.records import wait_for_file
+from ...exchange.profile import StepProfile
 from ...process import pid_alive
 from ...rundir import RunDir
 from .deck import DECK_FILE
@@ -48,7 +51,22 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     os.chdir(args.run_dir)
-    ex = DemExchange(args.exchange)
+    ex = DemExchange(args.exchange, side="dem")
+    ex.open_bells()
+    prof = StepProfile("liggghts")
+    try:
+        return _run(args, ex, prof)
+    finally:
+        if ex.inbox is not None:
+            prof.wake = ex.inbox.stats()
+        ex.close()
+        try:
+            prof.write(Path("."))
+        except OSError as exc:
+            print(f"LIGGGHTS worker: cannot write its profile: {exc}", file=sys.stderr, flush=True)
+
+
+def _run(args: argparse.Namespace, ex: DemExchange, prof: StepProfile) -> int:
     lmp = LiggghtsLibrary(log_file=RunDir(".").log("liggghts"))  # the run directory is the cwd
 
     def fail(code: int, message: str) -> int:
@@ -65,18 +83,23 @@ def main(argv: list[str] | None = None) -> int:
     k = args.steps_per_exchange
 
     def state(step: int) -> None:
-        ids = lmp.ids()
-        order = np.argsort(ids)
-        x = lmp.per_atom("x")[order]
-        v = lmp.per_atom("v")[order]
-        if not (np.isfinite(x).all() and np.isfinite(v).all()):
-            bad = int(ids[order][np.nonzero(~(np.isfinite(x).all(1) & np.isfinite(v).all(1)))[0][0]])
-            raise FloatingPointError(f"particle {bad} has a non-finite position or velocity at DEM step {lmp.timestep}")
-        ex.write_state(step, ids[order], x, v, time=lmp.timestep * dt)
+        with prof.phase("extract"):
+            # ids are 1..n: the row of each id is a scatter (O(n)), not a sort
+            order = np.empty(n0, dtype=np.intp)
+            order[lmp.ids() - 1] = local_rows
+            x = lmp.per_atom("x")[order]
+            v = lmp.per_atom("v")[order]
+            if not (np.isfinite(x).all() and np.isfinite(v).all()):
+                bad = int(np.nonzero(~(np.isfinite(x).all(1) & np.isfinite(v).all(1)))[0][0]) + 1
+                raise FloatingPointError(f"particle {bad} has a non-finite position or velocity at DEM step {lmp.timestep}")
+        with prof.phase("write"):
+            ex.write_state(step, sorted_ids, x, v, time=lmp.timestep * dt)
 
     ids = lmp.ids()
-    if ids.size != n0 or ids.min() != 1 or ids.max() != n0:
+    if ids.size != n0 or ids.min() != 1 or ids.max() != n0 or np.unique(ids).size != n0:
         return fail(EXIT_INVARIANT, f"particle ids must be 1..{n0} (the deck's data file numbers them so)")
+    local_rows = np.arange(n0, dtype=np.intp)
+    sorted_ids = np.arange(1, n0 + 1)
     try:
         state(args.first_exchange)
     except FloatingPointError as exc:
@@ -85,7 +108,8 @@ def main(argv: list[str] | None = None) -> int:
     ck = args.checkpoint_every
     for n in range(args.first_exchange + 1, args.exchanges + 1):
         path = ex.to_dem(n)
-        outcome = wait_for_file(path, args.timeout, lambda: pid_alive(args.coupler_pid) and not ex.stop_file.exists())
+        with prof.phase("wait"):
+            outcome = ex.wait(path, args.timeout, lambda: pid_alive(args.coupler_pid) and not ex.stop_file.exists())
         if ex.stop_file.exists() and not path.exists():
             lmp.set_logging(True)
             lmp.command(f'print "sandstorm coupled worker: stop requested after fluid step {n - 1}"')
@@ -94,21 +118,26 @@ def main(argv: list[str] | None = None) -> int:
         if outcome != "ready":
             reason = "the coupler process is gone" if outcome == "dead" else f"no forces within {args.timeout:g} s"
             return fail(EXIT_PEER_GONE, f"{reason} (waiting for {path.name})")
-        force = ex.read_forces(n, n0)
-        ids = lmp.ids()
-        ext = lmp.external_force()
-        ext[:, :] = force[ids - 1]
+        with prof.phase("read"):
+            force = ex.read_forces(n, n0)
+        with prof.phase("set_force"):
+            ids = lmp.ids()
+            ext = lmp.external_force()
+            ext[:, :] = force[ids - 1]
         start = lmp.timestep
         lmp.set_logging((start + k) // every != start // every)
-        lmp.command(f"run {k} pre no post no")
+        with prof.phase("solve"):
+            lmp.command(f"run {k} pre no post no")
         if lmp.natoms != n0:
             return fail(EXIT_INVARIANT, f"particles lost: {n0} at start, {lmp.natoms} after DEM step {lmp.timestep}")
         if ck >= 0 and (n == args.exchanges or (ck and n % ck == 0)):
-            lmp.command(f"write_restart {restart_file_name(n)}")
+            with prof.phase("restart_file"):
+                lmp.command(f"write_restart {restart_file_name(n)}")
         try:
             state(n)
         except FloatingPointError as exc:
             return fail(EXIT_INVARIANT, str(exc))
+        prof.steps += 1
     lmp.set_logging(True)
     lmp.command(f'print "sandstorm coupled worker: finished {args.exchanges} fluid steps"')
     lmp.close()

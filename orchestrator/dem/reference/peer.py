@@ -32,7 +32,8 @@ class ReferencePeer:
     pid = None
     """No process of its own."""
 
-    def __init__(self, scene: Scene, run_dir: Path):
+    def __init__(self, scene: Scene, run_dir: Path, exchange_dir: Path | None = None):
+        """``exchange_dir`` is unused: this DEM runs in the coupler's process."""
         self.scene = scene
         self.run_dir = Path(run_dir)
         self.solver = ReferenceDem(scene)
