@@ -311,8 +311,9 @@ class CouplerLoop:
         feed = self.feed(n, carry=self.state.carry)
         force = self.force(n, feed)
         t1 = time.perf_counter()
-        self.gas.send(n, feed.alpha, feed.ksl, feed.source)
+        # the DEM (the slower code) first: ringing a peer may hand it this core at once
         self.peer.send(n, force)
+        self.gas.send(n, feed.alpha, feed.ksl, feed.source)
         gas_state = self.gas.receive(n)
         t2 = t3 = time.perf_counter()
         self.x, self.v = self.peer.receive(n)
