@@ -2,7 +2,8 @@
 
 Reads the ``internalField`` of a volScalarField or volVectorField in the forms the case
 writes (``uniform v``, ``uniform (x y z)``, ``nonuniform List<scalar|vector> N ( ... )``);
-boundary fields are not needed. ``write_field`` writes the same layout (tests, fixtures).
+boundary fields are not needed, and a binary file is refused by name. ``write_field`` writes
+the same layout (tests, fixtures). Why this and not foamlib: docs/openfoam-io.md.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from ..errors import ResultReadError
 
 _INTERNAL = re.compile(r"^\s*internalField\s+(uniform|nonuniform)\b", re.M)
 _LIST = re.compile(r"\s*List<(scalar|vector)>\s*(\d+)\s*\(")
+_FORMAT = re.compile(rb"^\s*format\s+(\w+)\s*;", re.M)
 
 
 def time_dirs(case_dir: Path) -> list[tuple[float, Path]]:
@@ -38,9 +40,19 @@ def read_internal_field(path: Path, n_cells: int | None = None) -> np.ndarray:
     """
     path = Path(path)
     try:
-        text = path.read_text()
+        raw = path.read_bytes()
     except OSError as exc:
         raise ResultReadError(f"{path}: cannot read OpenFOAM field: {exc}") from None
+    fmt = _FORMAT.search(raw[:4096])
+    if fmt and fmt.group(1) != b"ascii":
+        raise ResultReadError(
+            f"{path}: FoamFile format {fmt.group(1).decode(errors='replace')}: only ascii is read (the gas case"
+            " writes writeFormat ascii; foamFormatConvert with writeFormat ascii converts a case back)"
+        )
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ResultReadError(f"{path}: not an ASCII OpenFOAM field: {exc}") from None
     m = _INTERNAL.search(text)
     if not m:
         raise ResultReadError(f"{path}: no internalField entry")
