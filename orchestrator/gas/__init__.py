@@ -5,7 +5,7 @@ file exchange through which the coupler drives it one fluid step at a time.
     case      the OpenFOAM case of a scene, rendered from templates/openfoam/
     mesh      cell centres and volumes of the case's block mesh (numpy)
     exchange  the exchange directory with sandFoam: record kinds, columns, doorbells
-    foamio    reading OpenFOAM ASCII fields of the time directories
+    foamio    reading OpenFOAM ASCII fields of the time directories (docs/openfoam-io.md)
     solver    GasSolver: write_input, execute (one persistent process), step, stop, read_results
 """
 
