@@ -78,7 +78,14 @@ def run(
         raise typer.Exit(130)
     for line in summary_lines(summary):
         typer.echo(line)
-    opens = "gas/gas.foam" if summary.get("gas_only") else "particles.pvd"
+    from .rundir import RunDir
+
+    if summary.get("gas_only"):
+        opens = "gas/gas.foam"
+    elif RunDir(summary["run_dir"]).particles_and_gas_pvd.is_file():
+        opens = RunDir.PARTICLES_AND_GAS_PVD
+    else:
+        opens = RunDir.PARTICLES_PVD
     typer.echo(f"run directory: {summary['run_dir']} (open {opens} in ParaView)")
 
 

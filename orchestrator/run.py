@@ -14,13 +14,14 @@ from .preflight import preflight
 from .progress import RunProgress
 from .gas.clear_air import run_clear_air
 from .inputs import render_run_files, run_record
+from .output.combined import write_particles_and_gas
 from .rundir import RunDir, prepare_run_dir
 from .saltation import measure_saltation
 from .scene import load_scene, resolve_scene_path
 from .stats.bedwind import wind_over_bed
 from .summary import coupled_summary, summarise, write_summary
 
-STALE_OUTPUTS = (RunDir.POST, RunDir.PARTICLES_PVD, RunDir.SUMMARY_JSON)
+STALE_OUTPUTS = (RunDir.POST, RunDir.PARTICLES_PVD, RunDir.PARTICLES_AND_GAS_PVD, RunDir.SUMMARY_JSON)
 
 
 def air_and_sand(scene, run_dir: Path) -> dict:
@@ -125,6 +126,9 @@ def run_scene(
         )
     summary = summarise(scene, result, wall)
     if coupled is not None:
+        dt = scene.time.dem_dt_s
+        write_particles_and_gas(run_dir, [(step * dt, path) for step, path in result.snapshots],
+                                0.5 * scene.coupling.fluid_dt_s)
         summary.update(coupled_summary(scene, coupled))
         summary.update(air_and_sand(scene, run_dir))
     summary["run_dir"] = str(run_dir)

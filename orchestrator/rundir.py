@@ -10,6 +10,7 @@ it imports nothing from the package but the errors, and every layer may use it.
     log.<tool>          everything one tool printed
     post/               particle and contact snapshots; post/incomplete/ after a failure
     particles.pvd       the snapshots as a ParaView time series
+    particles-and-gas.pvd  coupled runs: the snapshots and the gas's VTK files, one series
     summary.json        what the run measured (orchestrator.summary)
     transport.csv       coupled runs: Q(t)
     pids.json           coupled runs, while live: {"coupler", "sandFoam", "dem": pid, "dem_solver": name}
@@ -63,6 +64,11 @@ class RunDir:
     POST = "post"
     INCOMPLETE = "incomplete"
     PARTICLES_PVD = "particles.pvd"
+    PARTICLES_AND_GAS_PVD = "particles-and-gas.pvd"
+    GAS_VTK = "VTK"
+    """foamToVTK's folder in the gas case."""
+    GAS_SERIES = "gas.vtm.series"
+    """foamToVTK's time series in that folder."""
     SUMMARY_JSON = "summary.json"
     TRANSPORT_CSV = "transport.csv"
     PIDS_JSON = "pids.json"
@@ -104,6 +110,14 @@ class RunDir:
     @property
     def particles_pvd(self) -> Path:
         return self.path / self.PARTICLES_PVD
+
+    @property
+    def particles_and_gas_pvd(self) -> Path:
+        return self.path / self.PARTICLES_AND_GAS_PVD
+
+    @property
+    def gas_vtk(self) -> Path:
+        return self.gas / self.GAS_VTK
 
     @property
     def summary_json(self) -> Path:

@@ -144,3 +144,30 @@ def test_run_scene_writes_the_coupled_outputs(liggghts_binary, tmp_path):
     rows = np.loadtxt(run / "transport.csv", delimiter=",", skiprows=1)
     assert rows.shape[1] == 2 and rows[-1, 0] == pytest.approx(0.02)
     assert json.loads((run / "summary.json").read_text())["max_momentum_imbalance"] == 0.0  # one-way
+    _opens_grains_and_gas_together(run, scene_file, series)
+
+
+def _opens_grains_and_gas_together(run, scene_file, series):
+    """particles-and-gas.pvd: every snapshot with the gas of its own time, read back by VTK."""
+    import pyvista as pv
+
+    from orchestrator.output.particles import particle_files
+    from orchestrator.scene import load_scene
+
+    from ..output.paraview_files import collection_rows, vtm_time
+
+    dt = load_scene(scene_file).time.dem_dt_s
+    rows = collection_rows(run / "particles-and-gas.pvd")
+    grains = [r for r in rows if r["name"] == "particles"]
+    gas = [r for r in rows if r["name"] == "gas"]
+    assert [r["path"] for r in grains] == [p for _, p in particle_files(run)]
+    assert [r["time"] for r in grains] == pytest.approx([s * dt for s, _ in particle_files(run)], abs=1e-12)
+    assert [r["time"] for r in gas] == [r["time"] for r in grains] == pytest.approx([f["time"] for f in series["files"]])
+    for r in gas:
+        assert vtm_time(r["path"]) == pytest.approx(r["time"], rel=1e-6, abs=1e-9)  # foamToVTK's own stamp
+    reader = pv.get_reader(str(run / "particles-and-gas.pvd"))
+    reader.set_active_time_value(reader.time_values[-1])
+    both = reader.read()
+    assert both[0].n_points == 1 and "v" in both[0].point_data
+    internal = both[1][0]
+    assert internal.n_cells == 2 * 12 and "U" in internal.cell_data
