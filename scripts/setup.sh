@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # One-time set-up, skipped in seconds when already done:
-#   1. Debian packages: LIGGGHTS, OpenFOAM v1912, Open MPI;
+#   1. Debian packages: LIGGGHTS, OpenFOAM v1912, Open MPI, and Chromium (the tests open report.html in it);
 #   2. a virtual environment .venv with the orchestrator and its dependencies;
 #   3. (when present) the project's OpenFOAM application, built with wmake.
 # Re-run safely at any time; it redoes only what is missing or out of date.
@@ -13,7 +13,7 @@ STAMP="$VENV/.sandstorm-installed"
 say() { printf '[setup] %s\n' "$*"; }
 
 need_debs=()
-for pkg in liggghts libliggghts-dev openfoam openmpi-bin; do
+for pkg in liggghts libliggghts-dev openfoam openmpi-bin chromium; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || need_debs+=("$pkg")
 done
 if [ ${#need_debs[@]} -gt 0 ]; then

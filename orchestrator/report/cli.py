@@ -5,6 +5,7 @@ Writes into ``<run_dir>/report/`` (or ``out``):
     stats.h5            samples (one row per snapshot) and results, run.json attached as attributes
     profiles_*.csv      every profile of every binning with its bootstrap bands
     collision_levels*.csv, air_stress_faces.csv (coupled runs), series.csv
+    last_snapshot.png   the last snapshot drawn as by ``sandstorm view``, at the top of the page
     fig03.png ... fig12.png, series.png, packing.png
     findings.csv, findings.md   the seed paper's findings checked against these statistics
     report.html         the page
@@ -34,6 +35,7 @@ from ..stats.store import flatten, write_results
 from . import findings as fnd
 from .figures import make_figures, placeholder
 from .html import write_page
+from .opening import write_opening
 from .tables import write_tables
 
 SHORT_FRACTION = 0.6  # the paper's (6.58 - 3) / (8.98 - 3)
@@ -126,8 +128,11 @@ def build_report(run_dir: Path, window: Optional[Sequence[float]] = None, bins: 
         placeholder(out / "fig09.png", "Fig. 9 generalized collision stress, short window", short_error)
         figs = [f if f.number != "9" else type(f)(f.number, f.file, f.title, f.caption, True, short_error) for f in figs]
     found = fnd.evaluate(res, run.scene.particles.diameter_m, res_short)
-    files += [f.file for f in figs] + fnd.write_findings(found, res, out, run.scene.name) + ["report.html"]
+    opening = write_opening(run, out)
+    files += [opening.picture] + [f.file for f in figs] + fnd.write_findings(found, res, out, run.scene.name)
+    files += ["report.html"]
     context = {
+        "opening": opening,
         "scene_name": run.scene.name,
         "description": run.scene.description,
         "run_dir": str(run_dir),
