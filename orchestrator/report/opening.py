@@ -8,6 +8,7 @@ one the page gives the command that makes it.
 from __future__ import annotations
 
 import os
+import shlex
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
@@ -22,6 +23,8 @@ PICTURE = "last_snapshot.png"
 
 @dataclass(frozen=True)
 class Opening:
+    """What the page shows and says at its top."""
+
     picture: str  # file name in the report directory
     time_s: float
     number: int  # which snapshot, from 1
@@ -48,4 +51,4 @@ def write_opening(run: RunData, out: Path) -> Opening:
     movie = find_movie(run.run_dir, out)
     link = Path(os.path.relpath(movie, out)).as_posix() if movie is not None else None
     return Opening(PICTURE, run.snapshots[index].time_s, index + 1, len(run.snapshots), run.has_gas, link,
-                   f"sandstorm view {run.run_dir} --movie")
+                   f"sandstorm view {shlex.quote(str(run.run_dir))} --movie")
