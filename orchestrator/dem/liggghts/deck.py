@@ -79,6 +79,7 @@ def deck_context(scene: Scene, restart_file: str | None = None) -> dict:
         "mobile_group": "mobile" if scene.bed else "all",
         "rotation": p.rotation,
         "two_d": dom.dimension == "2d",
+        "processors": processor_grid(scene),
         "dump_every": scene.dem_steps_per_output,
         "thermo_every": scene.dem_steps_per_thermo,
         "steps": scene.time.steps,
@@ -86,6 +87,12 @@ def deck_context(scene: Scene, restart_file: str | None = None) -> dict:
         "dem_steps_per_fluid_step": scene.coupling.dem_steps_per_fluid_step if scene.coupling else 0,
         "restart_file": restart_file,
     }
+
+
+def processor_grid(scene: Scene) -> str:
+    """LIGGGHTS' ``processors`` grid: ranks split x (and z in 3D), never y, the vertical: a cut
+    in y would leave the ranks above the bed with no grains and the ones below with all."""
+    return "* 1 1" if scene.domain.dimension == "2d" else "* 1 *"
 
 
 def _frozen_what(scene: Scene) -> str:
