@@ -34,12 +34,14 @@ def _load() -> ctypes.CDLL:
 
 
 class LiggghtsLibrary:
-    """One LIGGGHTS instance in this process (serial)."""
+    """One LIGGGHTS instance: in this process alone, or on the ranks of ``comm`` (an MPI_Comm)."""
 
-    def __init__(self, log_file: Optional[Path] = None):
+    def __init__(self, log_file: Optional[Path] = None, comm: Optional[ctypes.c_void_p] = None):
         self.lib = _load()
         lib = self.lib
         lib.lammps_open_no_mpi.argtypes = [ctypes.c_int, ctypes.POINTER(ctypes.c_char_p), ctypes.POINTER(ctypes.c_void_p)]
+        lib.lammps_open.argtypes = [ctypes.c_int, ctypes.POINTER(ctypes.c_char_p), ctypes.c_void_p,
+                                    ctypes.POINTER(ctypes.c_void_p)]
         lib.lammps_command.argtypes = [ctypes.c_void_p, ctypes.c_char_p]
         lib.lammps_command.restype = ctypes.c_char_p
         lib.lammps_file.argtypes = [ctypes.c_void_p, ctypes.c_char_p]
@@ -57,7 +59,10 @@ class LiggghtsLibrary:
         args = [b"liggghts", b"-screen", b"none", b"-log", self.log_file.encode()]
         argv = (ctypes.c_char_p * len(args))(*args)
         self.ptr = ctypes.c_void_p()
-        lib.lammps_open_no_mpi(len(args), argv, ctypes.byref(self.ptr))
+        if comm is None:
+            lib.lammps_open_no_mpi(len(args), argv, ctypes.byref(self.ptr))
+        else:
+            lib.lammps_open(len(args), argv, comm, ctypes.byref(self.ptr))
         self.logging = True
 
     def file(self, path: Path) -> None:

@@ -23,6 +23,7 @@ from ...rundir import RunDir
 from ...scene import Scene
 from .deck import render_deck
 from .exchange import DemExchange, restart_file_name
+from .profile import LiggghtsProfile
 from .runner import LiggghtsSolver
 
 WORKER_LOG = "log.liggghts-worker"
@@ -36,8 +37,10 @@ class LiggghtsPeer:
     name = "liggghts"
     label = "LIGGGHTS"
 
-    def __init__(self, scene: Scene, run_dir: Path, timeout_s: float = 120.0, exchange_dir: Path | None = None):
+    def __init__(self, scene: Scene, run_dir: Path, timeout_s: float = 120.0, exchange_dir: Path | None = None,
+                 ranks: int | None = None):
         self.scene = scene
+        self.profile = LiggghtsProfile.from_environment(ranks)
         self.run_dir = Path(run_dir)
         self.timeout_s = timeout_s
         self.exchange = DemExchange(exchange_dir if exchange_dir is not None else RunDir(self.run_dir).dem_exchange)
@@ -62,6 +65,7 @@ class LiggghtsPeer:
         c = self.scene.coupling
         fluid_steps = last_step if last_step is not None else self.scene.fluid_steps
         argv = [
+            *self.profile.launch_prefix(),
             sys.executable, "-m", "orchestrator.dem.liggghts.worker", str(self.run_dir.resolve()),
             "--exchange", str(self.exchange.dir.resolve()),
             "--steps-per-exchange", str(c.dem_steps_per_fluid_step),
@@ -72,12 +76,14 @@ class LiggghtsPeer:
             "--first-exchange", str(first_step),
             "--checkpoint-every", str(checkpoint_every),
         ]
+        if self.profile.mpi_ranks > 1:
+            argv.append("--mpi")
         if restore is not None:
             rel = os.path.relpath(Path(restore) / CHECKPOINT_FILE, self.run_dir)
             (self.run_dir / RESTART_DECK).write_text(render_deck(self.scene, restart_file=rel))
             argv += ["--deck", RESTART_DECK]
         self._log = open(self.run_dir / WORKER_LOG, "wb")
-        env = dict(os.environ)
+        env = self.profile.environment()
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(Path(__file__).resolve().parents[3]),
                                                           env.get("PYTHONPATH")]))
         self.proc = ManagedProcess(argv, cwd=self.run_dir, stdout=self._log, env=env, name="LIGGGHTS worker")

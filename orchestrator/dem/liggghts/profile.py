@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import re
+import shlex
 import shutil
 import subprocess
 from dataclasses import dataclass, field
@@ -11,6 +12,7 @@ from functools import lru_cache
 
 from ...errors import SetupError
 
+LAUNCHER_ENV = "SANDSTORM_MPI_LAUNCHER"
 INSTALL_HINT = "run `make setup` (installs the Debian packages liggghts, libliggghts-dev, openmpi-bin)"
 
 
@@ -22,16 +24,20 @@ class LiggghtsProfile:
     env: dict[str, str] = field(default_factory=dict)
 
     @classmethod
-    def from_environment(cls) -> "LiggghtsProfile":
-        """SANDSTORM_LIGGGHTS overrides the binary, SANDSTORM_LIGGGHTS_NP the rank count."""
-        ranks = os.environ.get("SANDSTORM_LIGGGHTS_NP", "1")
-        try:
-            n = int(ranks)
-        except ValueError:
-            raise SetupError(f"SANDSTORM_LIGGGHTS_NP = {ranks!r}: must be a positive integer") from None
-        if n < 1:
-            raise SetupError(f"SANDSTORM_LIGGGHTS_NP = {n}: must be a positive integer")
-        return cls(binary=os.environ.get("SANDSTORM_LIGGGHTS", "liggghts"), mpi_ranks=n)
+    def from_environment(cls, ranks: int | None = None) -> "LiggghtsProfile":
+        """SANDSTORM_LIGGGHTS overrides the binary, SANDSTORM_MPI_LAUNCHER the launcher (e.g.
+        ``srun --exact`` in a SLURM job); ``ranks`` (``--dem-ranks``), else SANDSTORM_LIGGGHTS_NP,
+        the rank count."""
+        if ranks is None:
+            text = os.environ.get("SANDSTORM_LIGGGHTS_NP", "1")
+            try:
+                ranks = int(text)
+            except ValueError:
+                raise SetupError(f"SANDSTORM_LIGGGHTS_NP = {text!r}: must be a positive integer") from None
+        if ranks < 1:
+            raise SetupError(f"DEM ranks = {ranks}: must be a positive integer")
+        launcher = tuple(shlex.split(os.environ.get(LAUNCHER_ENV, ""))) or ("mpirun",)
+        return cls(binary=os.environ.get("SANDSTORM_LIGGGHTS", "liggghts"), mpi_ranks=ranks, mpi_launcher=launcher)
 
     def resolved_binary(self) -> str:
         path = shutil.which(self.binary)
@@ -48,12 +54,24 @@ class LiggghtsProfile:
         """
         exe = self.resolved_binary()
         line = ["stdbuf", "-oL"] if shutil.which("stdbuf") else []
+        return [*self.launch_prefix(), *line, exe, *args]
+
+    def launch_prefix(self) -> list[str]:
+        """What goes before a program to run it on ``mpi_ranks`` ranks: nothing for one rank,
+        ``mpirun -np P`` (``--allow-run-as-root`` as root), or ``srun ... -n P``."""
         if self.mpi_ranks == 1:
-            return [*line, exe, *args]
-        launcher = list(self.mpi_launcher) + ["-np", str(self.mpi_ranks)]
+            return []
+        first = shutil.which(self.mpi_launcher[0])
+        if first is None:
+            raise SetupError(f"{self.mpi_ranks} DEM ranks need the MPI launcher '{self.mpi_launcher[0]}',"
+                             f" not found on PATH; {INSTALL_HINT}, or set {LAUNCHER_ENV}")
+        prefix = [first, *self.mpi_launcher[1:]]
+        if os.path.basename(first) == "srun":
+            return [*prefix, "-n", str(self.mpi_ranks)]
+        prefix += ["-np", str(self.mpi_ranks)]
         if os.geteuid() == 0:
-            launcher.append("--allow-run-as-root")
-        return [*launcher, *line, exe, *args]
+            prefix.append("--allow-run-as-root")
+        return prefix
 
     def environment(self) -> dict[str, str]:
         env = dict(os.environ)

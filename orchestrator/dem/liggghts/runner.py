@@ -25,9 +25,9 @@ class LiggghtsSolver(DemSolver):
     name = "liggghts"
     label = "LIGGGHTS"
 
-    def __init__(self, scene: Scene, profile: Optional[LiggghtsProfile] = None):
+    def __init__(self, scene: Scene, profile: Optional[LiggghtsProfile] = None, ranks: Optional[int] = None):
         super().__init__(scene)
-        self.profile = profile or LiggghtsProfile.from_environment()
+        self.profile = profile or LiggghtsProfile.from_environment(ranks)
 
     def input_files(self) -> dict[str, str]:
         state = initial_state(self.scene)
