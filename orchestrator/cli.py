@@ -28,6 +28,16 @@ def stop_on_sigterm() -> None:
     signal.signal(signal.SIGTERM, _terminate_as_interrupt)
 
 
+DEM_RANKS_HELP = "MPI ranks of LIGGGHTS (mpirun -np P; the box is split in x, and z in 3D, never y)"
+GAS_RANKS_HELP = "MPI ranks of sandFoam (only 1 in this version)"
+
+
+def _ranks(dem_ranks: int, gas_ranks: int):
+    from .parallel import Ranks
+
+    return Ranks(dem=dem_ranks, gas=gas_ranks)
+
+
 def _fail(exc: SandstormError) -> None:
     typer.echo(f"error: {exc}", err=True)
     raise typer.Exit(exc.exit_code)
@@ -38,6 +48,9 @@ def render(
     scene: Path = typer.Argument(..., help="scene file or case directory"),
     outdir: Path = typer.Argument(..., help="run directory to write"),
     dem: str = typer.Option("liggghts", help="DEM solver: liggghts or reference"),
+    dem_ranks: int = typer.Option(1, "--dem-ranks", help=DEM_RANKS_HELP),
+    gas_ranks: int = typer.Option(1, "--gas-ranks", help=GAS_RANKS_HELP),
+    slurm: bool = typer.Option(False, "--slurm", help="also write job.slurm, a SLURM batch script of the run"),
 ) -> None:
     """Write the run directory (decks, OpenFOAM case, run.json) without running."""
     from .inputs import render_run_files
@@ -47,7 +60,12 @@ def render(
     try:
         path = resolve_scene_path(scene)
         sc = load_scene(path)
-        files = render_run_files(sc, str(path), dem)
+        ranks = _ranks(dem_ranks, gas_ranks)
+        files = render_run_files(sc, str(path), dem, ranks)
+        if slurm:
+            from .cluster import SLURM_SCRIPT, slurm_script
+
+            files[SLURM_SCRIPT] = slurm_script(sc, path, Path(outdir), dem, ranks)
         RunDir(prepare_run_dir(outdir)).write(files)
     except SandstormError as exc:
         _fail(exc)
@@ -63,6 +81,8 @@ def run(
     progress: Optional[bool] = typer.Option(None, "--progress/--no-progress", help="progress bar (default: on a terminal)"),
     restart: bool = typer.Option(False, "--restart", help="continue the coupled run in --out from its last checkpoint"
                                  " (the scene may raise time.duration_s)"),
+    dem_ranks: int = typer.Option(1, "--dem-ranks", help=DEM_RANKS_HELP),
+    gas_ranks: int = typer.Option(1, "--gas-ranks", help=GAS_RANKS_HELP),
 ) -> None:
     """Run a scene and write log, VTK time series (.pvd) and summary.json."""
     from .run import run_scene
@@ -70,7 +90,8 @@ def run(
 
     stop_on_sigterm()
     try:
-        summary = run_scene(scene, out, dem, show_progress=progress, restart=restart)
+        summary = run_scene(scene, out, dem, show_progress=progress, restart=restart,
+                            ranks=_ranks(dem_ranks, gas_ranks))
     except SandstormError as exc:
         _fail(exc)
     except KeyboardInterrupt:
@@ -105,14 +126,20 @@ def effects(scene: Path = typer.Argument(..., help="scene file or case directory
 
 
 @app.command()
-def check(scene: Path = typer.Argument(..., help="scene file or case directory")) -> None:
-    """Pre-flight checks (time step, overlaps, CFL, drag response, cell size, frozen bed)."""
+def check(
+    scene: Path = typer.Argument(..., help="scene file or case directory"),
+    dem_ranks: int = typer.Option(1, "--dem-ranks", help=DEM_RANKS_HELP),
+    gas_ranks: int = typer.Option(1, "--gas-ranks", help=GAS_RANKS_HELP),
+) -> None:
+    """Pre-flight checks (time step, overlaps, CFL, drag response, cell size, frozen bed, ranks)."""
+    from .parallel import rank_findings
     from .preflight import preflight
     from .scene import load_scene, resolve_scene_path
 
     try:
         path = resolve_scene_path(scene)
-        findings = preflight(load_scene(path))
+        sc = load_scene(path)
+        findings = preflight(sc) + rank_findings(sc, _ranks(dem_ranks, gas_ranks))
     except SandstormError as exc:
         _fail(exc)
     for f in findings:

@@ -19,6 +19,7 @@ from .dem.registry import make_solver
 from .effects import resolve_effects
 from .gas.case import render_case
 from .gas.initial import scene_start
+from .parallel import Ranks
 from .placement import initial_state
 from .rundir import RunDir
 from .scene import Scene
@@ -51,8 +52,9 @@ def derived_numbers(scene: Scene) -> dict:
     return out
 
 
-def run_record(scene: Scene, scene_path: str | None, dem: str) -> dict:
-    """The contents of ``run.json``: the resolved scene, its effects and derived numbers."""
+def run_record(scene: Scene, scene_path: str | None, dem: str, ranks: Ranks | None = None) -> dict:
+    """The contents of ``run.json``: the resolved scene, its effects, derived numbers and the
+    MPI ranks of each code."""
     return {
         "sandstorm_version": __version__,
         "scene_file": scene_path,
@@ -60,16 +62,18 @@ def run_record(scene: Scene, scene_path: str | None, dem: str) -> dict:
         "effects": [e.name for e in resolve_effects(scene)],
         "scene": scene.model_dump(mode="json"),
         "derived": derived_numbers(scene),
+        "parallel": (ranks or Ranks()).record(),
         "host": {"python": platform.python_version(), "machine": platform.machine()},
     }
 
 
-def render_run_files(scene: Scene, scene_path: str | None = None, dem: str = "liggghts") -> dict[str, str]:
+def render_run_files(scene: Scene, scene_path: str | None = None, dem: str = "liggghts",
+                     ranks: Ranks | None = None) -> dict[str, str]:
     """Every input file of the run, keyed by path relative to the run directory."""
     initial_state(scene, source=scene_path or "<scene>")  # placement problems name the scene file
     files: dict[str, str] = dict(make_solver(dem, scene).input_files())
     if scene.gas is not None:
         for rel, text in render_case(scene).items():
             files[f"{RunDir.GAS}/{rel}"] = text
-    files[RunDir.RUN_JSON] = json.dumps(run_record(scene, scene_path, dem), indent=2) + "\n"
+    files[RunDir.RUN_JSON] = json.dumps(run_record(scene, scene_path, dem, ranks), indent=2) + "\n"
     return files

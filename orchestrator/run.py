@@ -15,6 +15,7 @@ from .progress import RunProgress
 from .gas.clear_air import run_clear_air
 from .inputs import render_run_files, run_record
 from .output.combined import write_particles_and_gas
+from .parallel import Ranks, rank_findings
 from .rundir import RunDir, prepare_run_dir
 from .saltation import measure_saltation
 from .scene import load_scene, resolve_scene_path
@@ -55,6 +56,12 @@ def _run_gas_only(scene, path: Path, out_dir: Optional[Path]) -> dict:
     return summary
 
 
+def _refuse_errors(path: Path, findings: list) -> None:
+    errors = [f for f in findings if f.level == "error"]
+    if errors:
+        raise PreflightError("\n".join(f"{path}: {f.line()}" for f in errors))
+
+
 def default_run_dir(scene_name: str) -> Path:
     return Path("runs") / scene_name
 
@@ -65,23 +72,27 @@ def run_scene(
     dem: str = "liggghts",
     show_progress: Optional[bool] = None,
     restart: bool = False,
+    ranks: Optional[Ranks] = None,
 ) -> dict:
-    """Run a scene with the chosen DEM solver (coupled to the gas when it has one); returns
-    the summary. ``restart`` continues a coupled run in ``out_dir`` from its last checkpoint."""
+    """Run a scene with the chosen DEM solver (coupled to the gas when it has one) on ``ranks``;
+    returns the summary. ``restart`` continues a coupled run in ``out_dir`` from its last checkpoint."""
     path = resolve_scene_path(scene_path)
     scene = load_scene(path)
-    if scene.gas is not None and scene.coupling is None:
+    ranks = ranks or Ranks()
+    gas_only = scene.gas is not None and scene.coupling is None
+    findings = (rank_findings(scene, ranks) if not gas_only else
+                [f for f in rank_findings(scene, ranks) if f.code == "gas-ranks"])
+    if gas_only:
         if scene.gas.time_step_s is None:
             raise SandstormError(
                 f"{path}: scene has [gas] but no [coupling]: add [coupling] (fluid_dt_s, drag_law ...)"
                 " to run particles in the gas, give gas.time_step_s for the gas alone, or remove [gas]"
                 " for a dry DEM run"
             )
+        _refuse_errors(path, findings)
         return _run_gas_only(scene, path, out_dir)
-    findings = preflight(scene)
-    errors = [f for f in findings if f.level == "error"]
-    if errors:
-        raise PreflightError("\n".join(f"{path}: {f.line()}" for f in errors))
+    findings = preflight(scene) + findings
+    _refuse_errors(path, findings)
     for f in findings:
         print(f"{path}: {f.line()}", file=sys.stderr)
     if restart and scene.coupling is None:
@@ -98,9 +109,9 @@ def run_scene(
             shutil.rmtree(target)
         elif target.exists():
             target.unlink()
-    solver = make_solver(dem, scene)
+    solver = make_solver(dem, scene, ranks=ranks.dem)
     rd = RunDir(run_dir)
-    rd.write(render_run_files(scene, str(path), dem))
+    rd.write(render_run_files(scene, str(path), dem, ranks))
     rd.post.mkdir(exist_ok=True)
     coupled = None
     if scene.coupling is not None:
@@ -109,7 +120,8 @@ def run_scene(
         live: dict = {}
         with RunProgress(f"{scene.name} ({dem} + sandFoam)", scene.time.dem_dt_s, enabled=show_progress,
                          extra=q_label(live)) as progress:
-            coupled = run_coupled(scene, run_dir, dem, progress=progress, live=live, restart=restart)
+            coupled = run_coupled(scene, run_dir, dem, progress=progress, live=live, restart=restart,
+                                  dem_ranks=ranks.dem)
         wall = coupled.wall_time_s
         from .gas.solver import GasSolver
 

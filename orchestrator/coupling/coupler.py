@@ -187,11 +187,12 @@ def run_coupled(
     *,
     gas=None,
     peer: Optional[DemPeer] = None,
+    dem_ranks: int = 1,
 ) -> CoupledResult:
     """Run the coupled scene in ``run_dir``; with ``restart`` continue from its last checkpoint.
 
     ``gas`` (a ``GasSolver``) and ``peer`` (a ``DemPeer``) default to sandFoam and the DEM
-    named by ``dem``; unit tests pass light stand-ins instead.
+    named by ``dem`` (on ``dem_ranks`` MPI ranks); unit tests pass light stand-ins instead.
     """
     from ..gas.case import case_options
     from ..gas.mesh import block_mesh
@@ -213,7 +214,7 @@ def run_coupled(
     if gas is None:
         gas = GasSolver(scene, exchange_dir=place.gas)
     if peer is None:
-        peer = make_peer(dem, scene, run_dir, exchange_dir=place.dem)
+        peer = make_peer(dem, scene, run_dir, exchange_dir=place.dem, ranks=dem_ranks)
     loop = None
     try:
         gas.write_input(run_dir)

@@ -23,10 +23,13 @@ class DemBackend:
     """``module:Class`` of its DemSolver"""
     peer: str
     """``module:Class`` of its DemPeer"""
+    parallel: bool = False
+    """whether both take ``ranks`` (MPI ranks) in their constructor"""
 
 
 BACKENDS = {
-    "liggghts": DemBackend("orchestrator.dem.liggghts.runner:LiggghtsSolver", "orchestrator.dem.liggghts.peer:LiggghtsPeer"),
+    "liggghts": DemBackend("orchestrator.dem.liggghts.runner:LiggghtsSolver", "orchestrator.dem.liggghts.peer:LiggghtsPeer",
+                           parallel=True),
     "reference": DemBackend("orchestrator.dem.reference.solver:ReferenceDem", "orchestrator.dem.reference.peer:ReferencePeer"),
 }
 
@@ -35,15 +38,28 @@ def available() -> tuple[str, ...]:
     return tuple(BACKENDS)
 
 
-def make_solver(name: str, scene: Scene, **kwargs) -> DemSolver:
-    """The DEM ``name`` as a solver of ``scene`` (``kwargs`` go to its constructor)."""
-    return _load(name, "solver")(scene, **kwargs)
+def make_solver(name: str, scene: Scene, ranks: int = 1, **kwargs) -> DemSolver:
+    """The DEM ``name`` as a solver of ``scene`` on ``ranks`` MPI ranks (``kwargs`` go to its
+    constructor)."""
+    return _load(name, "solver")(scene, **_with_ranks(name, ranks, kwargs))
 
 
-def make_peer(name: str, scene: Scene, run_dir: Path, exchange_dir: Optional[Path] = None) -> DemPeer:
-    """The DEM ``name`` as the coupler's peer in ``run_dir``; a DEM in its own process exchanges
-    through ``exchange_dir`` (default: in the run directory)."""
-    return _load(name, "peer")(scene, Path(run_dir), exchange_dir=exchange_dir)
+def make_peer(name: str, scene: Scene, run_dir: Path, exchange_dir: Optional[Path] = None,
+              ranks: int = 1) -> DemPeer:
+    """The DEM ``name`` as the coupler's peer in ``run_dir`` on ``ranks`` MPI ranks; a DEM in its
+    own process exchanges through ``exchange_dir`` (default: in the run directory)."""
+    return _load(name, "peer")(scene, Path(run_dir), exchange_dir=exchange_dir, **_with_ranks(name, ranks, {}))
+
+
+def _with_ranks(name: str, ranks: int, kwargs: dict) -> dict:
+    backend = BACKENDS.get(name)
+    if backend is None or not backend.parallel:
+        if ranks != 1:
+            parallel = ", ".join(k for k, b in BACKENDS.items() if b.parallel)
+            raise SandstormError(f"--dem-ranks = {ranks}: --dem {name!r} runs on one rank; allowed: 1"
+                                 f" (or --dem {parallel})")
+        return kwargs
+    return {**kwargs, "ranks": ranks}
 
 
 def _load(name: str, role: str):
