@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import os
 import re
+import shlex
 import shutil
 import subprocess
 from dataclasses import dataclass, field
@@ -21,6 +22,15 @@ from ..errors import SetupError
 
 DEBIAN_PROJECT_DIR = Path("/usr/share/openfoam")
 BUILD_SCRIPT = "scripts/build-openfoam-app.sh"
+
+
+GAS_LAUNCHER_ENV = "SANDSTORM_GAS_LAUNCHER"
+
+
+def gas_launch_prefix() -> list[str]:
+    """What goes before sandFoam in a coupled run: SANDSTORM_GAS_LAUNCHER split as a shell
+    would (e.g. ``srun --exact -n 1``, a job step of its own in a SLURM job), else nothing."""
+    return shlex.split(os.environ.get(GAS_LAUNCHER_ENV, ""))
 
 
 def cache_dir() -> Path:

@@ -33,7 +33,7 @@ from ..exchange.wait import wait_for_file
 from .exchange import FLAG_TURBULENT, Exchange
 from .foamio import read_internal_field, time_dirs
 from .mesh import BlockMesh, block_mesh
-from .profile import OpenFOAMProfile
+from .profile import OpenFOAMProfile, gas_launch_prefix
 
 CONTROL_DICT = "system/controlDict"
 EXCHANGE_DIR = "exchange"
@@ -232,6 +232,7 @@ class GasSolver:
         self.exchange = Exchange(self.exchange_dir or (self.case / EXCHANGE_DIR))
         self.exchange.prepare(coupler_pid=pid)
         self.command = [
+            *gas_launch_prefix(),
             str(self.profile.sandfoam),
             "-case", str(self.case),
             "-coupled",
