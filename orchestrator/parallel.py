@@ -73,13 +73,12 @@ def rank_findings(scene: Scene, ranks: Ranks, cores: int | None = None) -> list[
     if ranks.gas > 1:
         out.append(Finding("error", "gas-ranks",
                            f"--gas-ranks = {ranks.gas}: sandFoam runs on one rank in this version; allowed: 1"))
-    coupled = scene.coupling is not None
-    total = ranks.dem + (ranks.gas + 1 if coupled else 0)  # the coupler is a process of its own
-    if total > cores:
-        what = f"{ranks.dem} DEM + {ranks.gas} gas + 1 coupler" if coupled else f"{ranks.dem} DEM"
+    gas = ranks.gas if scene.coupling is not None else 0  # the coupler itself mostly sleeps
+    if (ranks.dem > 1 or ranks.gas > 1) and ranks.dem + gas > cores:
+        what = f"{ranks.dem} DEM + {gas} gas" if gas else f"{ranks.dem} DEM"
         out.append(Finding("warning", "ranks-cores",
-                           f"{what} processes on {cores} cores: ranks will share cores and wait for each other;"
-                           f" suggested --dem-ranks <= {max(1, cores - (ranks.gas + 1 if coupled else 0))}"))
+                           f"{what} ranks on {cores} cores: ranks will share cores and wait for each other;"
+                           f" suggested --dem-ranks <= {max(1, cores - gas)}"))
     n = particle_total(scene)
     if ranks.dem > 1 and n / ranks.dem < MIN_PARTICLES_PER_RANK:
         out.append(Finding("warning", "particles-per-rank",

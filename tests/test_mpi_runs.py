@@ -1,0 +1,131 @@
+"""LIGGGHTS on 2 MPI ranks against 1 rank, dry and coupled to sandFoam, and the MPI failure paths."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from orchestrator.errors import PreflightError, SandstormError, SetupError
+from orchestrator.output.particles import iter_particles
+from orchestrator.parallel import Ranks
+from orchestrator.run import run_scene
+from orchestrator.scene.tomlfile import to_toml
+
+from .conftest import case_dict
+
+pytestmark = pytest.mark.liggghts
+
+ROUND_OFF_M = 1e-12
+"""Positions of the two runs may differ by the order of force sums across ranks: ~1e-16 d per
+step, far below this after a few thousand steps (the runs measured here agree bit for bit)."""
+
+
+@pytest.fixture(scope="module")
+def mpirun() -> str:
+    path = shutil.which("mpirun")
+    if path is None:
+        pytest.fail("mpirun is not installed (run `make setup`: openmpi-bin); MPI tests must not be skipped")
+    return path
+
+
+def _scene_file(tmp_path, data: dict):
+    path = tmp_path / f"{data['name']}.toml"
+    path.write_text(to_toml(data))
+    return path
+
+
+def bed_scene() -> dict:
+    """400 grains dropped from just above the floor: they fall, land and push on each other
+    across the boundary between the ranks (x = L/2) within 3,000 steps."""
+    d = case_dict("settling")
+    d["name"] = "mpi-bed"
+    d["particles"].update(count=400, placement="lattice", fill_y_min_m=2e-4, fill_y_max_m=5e-3)
+    d["time"]["duration_s"] = 6e-3
+    d["output"] = {"particles_interval_s": 2e-3, "contacts": False}
+    return d
+
+
+def quick_coupled() -> dict:
+    """The quickstart cut to 30 fluid steps."""
+    d = case_dict("quickstart")
+    d["name"] = "mpi-quickstart"
+    d["time"]["duration_s"] = 6e-4
+    d["output"].update(particles_interval_s=3e-4, contacts=False)
+    return d
+
+
+def _frames(run_dir):
+    return [(f.step, f.id.copy(), f.position_m.copy(), f.velocity_m_s.copy()) for f in iter_particles(run_dir)]
+
+
+def _same_particles(one, two):
+    assert len(one) == len(two) >= 3
+    for (s1, i1, x1, v1), (s2, i2, x2, v2) in zip(one, two):
+        assert s1 == s2
+        assert np.array_equal(i1, i2)
+        assert np.abs(x1 - x2).max() < ROUND_OFF_M
+        assert np.abs(v1 - v2).max() < ROUND_OFF_M / 1e-4  # ~ a position error over 100 steps of 1e-6 s
+
+
+def test_dry_run_on_two_ranks_matches_one_rank(tmp_path, mpirun, liggghts_binary):
+    path = _scene_file(tmp_path, bed_scene())
+    one = run_scene(path, tmp_path / "one", show_progress=False)
+    two = run_scene(path, tmp_path / "two", show_progress=False, ranks=Ranks(dem=2))
+    assert one["particles_lost"] == two["particles_lost"] == 0
+    log = (tmp_path / "two" / "log.liggghts").read_text()
+    assert "2 by 1 by 1 MPI processor grid" in log
+    assert "processors      * 1 1" in (tmp_path / "two" / "in.liggghts").read_text()
+    assert json.loads((tmp_path / "two" / "run.json").read_text())["parallel"] == {"dem_ranks": 2, "gas_ranks": 1}
+    f1, f2 = _frames(tmp_path / "one"), _frames(tmp_path / "two")
+    _same_particles(f1, f2)
+    step, _, x, v = f2[-1]
+    free_fall = 9.81 * step * 2e-6
+    assert np.abs(v[:, 1]).max() < 0.5 * free_fall, "the grains never landed: no contacts were compared"
+    assert (x[:, 0] < 0.01).any() and (x[:, 0] > 0.01).any(), "grains on both ranks' halves"
+
+
+def test_coupled_run_on_two_ranks_matches_one_rank(tmp_path, mpirun, liggghts_binary):
+    path = _scene_file(tmp_path, quick_coupled())
+    one = run_scene(path, tmp_path / "one", show_progress=False)
+    two = run_scene(path, tmp_path / "two", show_progress=False, ranks=Ranks(dem=2))
+    assert two["particles_lost"] == 0
+    assert one["particles_end"] == two["particles_end"] == two["particles_start"]
+    log = (tmp_path / "two" / "log.liggghts").read_text()
+    assert "2 by 1 by 1 MPI processor grid" in log
+    assert "sandstorm coupled worker: finished 30 fluid steps" in log
+    _same_particles(_frames(tmp_path / "one"), _frames(tmp_path / "two"))
+    q1 = np.loadtxt(tmp_path / "one" / "transport.csv", delimiter=",", skiprows=1)
+    q2 = np.loadtxt(tmp_path / "two" / "transport.csv", delimiter=",", skiprows=1)
+    assert q1.shape == q2.shape and q1.shape[0] >= 2
+    np.testing.assert_allclose(q2, q1, rtol=1e-9, atol=1e-12)
+    assert json.loads((tmp_path / "two" / "profile.liggghts.json").read_text())["fluid_steps"] == 30
+    assert sorted(p.name for p in (tmp_path / "one").iterdir()) == sorted(p.name for p in (tmp_path / "two").iterdir())
+
+
+def test_more_ranks_than_the_box_can_take_is_refused(tmp_path, mpirun):
+    path = _scene_file(tmp_path, bed_scene())
+    with pytest.raises(PreflightError, match=r"--dem-ranks = 64: .* allowed: --dem-ranks <= 40"):
+        run_scene(path, tmp_path / "run", show_progress=False, ranks=Ranks(dem=64))
+    assert not (tmp_path / "run" / "log.liggghts").exists()
+
+
+def test_missing_mpi_launcher_is_a_clear_error(tmp_path, monkeypatch):
+    monkeypatch.setenv("SANDSTORM_MPI_LAUNCHER", "no-such-mpirun --flag")
+    path = _scene_file(tmp_path, bed_scene())
+    with pytest.raises(SetupError, match="2 DEM ranks need the MPI launcher 'no-such-mpirun'"):
+        run_scene(path, tmp_path / "run", show_progress=False, ranks=Ranks(dem=2))
+
+
+def test_reference_dem_refuses_ranks(tmp_path):
+    path = _scene_file(tmp_path, bed_scene())
+    with pytest.raises(SandstormError, match=r"--dem-ranks = 2: --dem 'reference' runs on one rank; allowed: 1"):
+        run_scene(path, tmp_path / "run", "reference", show_progress=False, ranks=Ranks(dem=2))
+
+
+def test_gas_ranks_are_refused(tmp_path):
+    path = _scene_file(tmp_path, quick_coupled())
+    with pytest.raises(PreflightError, match=r"--gas-ranks = 2: sandFoam runs on one rank .*allowed: 1"):
+        run_scene(path, tmp_path / "run", show_progress=False, ranks=Ranks(dem=1, gas=2))
