@@ -28,9 +28,6 @@ class SerialRanks:
         """The MPI_Comm to open LIGGGHTS on (None: ``lammps_open_no_mpi``)."""
         return None
 
-    def bcast(self, value: Any) -> Any:
-        return value
-
     def gather(self, value: Any) -> Optional[list]:
         """Every rank's ``value``, as a list on rank 0 (None elsewhere)."""
         return [value]
@@ -67,9 +64,6 @@ class MpiRanks(SerialRanks):
     def handle(self) -> ctypes.c_void_p:
         # as LAMMPS' python module does: the address of mpi4py's MPI_Comm, read as a pointer
         return ctypes.c_void_p.from_address(self.MPI._addressof(self.comm))
-
-    def bcast(self, value: Any) -> Any:
-        return self.comm.bcast(value, root=0)
 
     def gather(self, value: Any) -> Optional[list]:
         return self.comm.gather(value, root=0)
