@@ -21,7 +21,7 @@ solver to stop (each keeps what it wrote: VTK snapshots, the last OpenFOAM time)
 what does not stop within ``STOP_GRACE_S`` and re-raises. While the run is live,
 ``pids.json`` in the run directory names the coupler, sandFoam and DEM process ids.
 
-Checkpoints (``orchestrator.coupling.checkpoint``) are written every
+Checkpoints (``orchestrator.checkpoint``) are written every
 ``output.checkpoint_interval_s`` and after the last step; ``restart=True`` continues the
 run from the last complete one (the reference DEM then repeats the uninterrupted run bit
 for bit).
@@ -45,6 +45,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from .. import checkpoint
 from ..dem.base import DemPeer
 from ..dem.registry import make_peer
 from ..errors import SandstormError, SolverFailed
@@ -54,7 +55,6 @@ from ..output.incomplete import aside_note, set_aside_incomplete
 from ..rundir import RunDir, write_atomic
 from ..scene import Scene
 from ..watchdog import Watchdog, WatchdogReport
-from . import checkpoint
 from .momentum import lag_carry, momentum_imbalance, particle_force, prepare_exchange
 
 STOP_GRACE_S = 5.0
@@ -378,7 +378,7 @@ class CouplerLoop:
             self.progress(n * k, self.cadence.last * k)
 
     def write_checkpoint(self, n: int) -> None:
-        """Build the checkpoint of fluid step n in staging and commit it (see coupling.checkpoint)."""
+        """Build the checkpoint of fluid step n in staging and commit it (see orchestrator.checkpoint)."""
         t_n = n * self.dt_f
         staging = checkpoint.begin(self.run_dir)
         self.peer.save_checkpoint(n, staging)

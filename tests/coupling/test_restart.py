@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.coupling import checkpoint
+from orchestrator import checkpoint
 from orchestrator.coupling.coupler import run_coupled
 from orchestrator.errors import RestartError
 from orchestrator.output.particles import iter_particles

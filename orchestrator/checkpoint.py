@@ -30,9 +30,9 @@ from typing import Optional
 
 import numpy as np
 
-from ..errors import RestartError
-from ..rundir import RunDir, write_atomic
-from ..scene import Scene
+from .errors import RestartError
+from .rundir import RunDir, write_atomic
+from .scene import Scene
 
 PREVIOUS_DIR = "checkpoint.old"
 INFO_FILE = "checkpoint.json"
