@@ -34,7 +34,7 @@ from .errors import RestartError
 from .rundir import RunDir, write_atomic
 from .scene import Scene
 
-PREVIOUS_DIR = "checkpoint.old"
+PREVIOUS_DIR = RunDir.CHECKPOINT_PREVIOUS
 INFO_FILE = "checkpoint.json"
 COUPLER_FILE = "coupler.npz"
 MAY_DIFFER = (("time", "duration_s"), ("output", "checkpoint_interval_s"))

@@ -38,17 +38,21 @@ def render(
     scene: Path = typer.Argument(..., help="scene file or case directory"),
     outdir: Path = typer.Argument(..., help="run directory to write"),
     dem: str = typer.Option("liggghts", help="DEM solver: liggghts or reference"),
+    overwrite: bool = typer.Option(False, "--overwrite", help="replace an earlier run in OUTDIR"),
 ) -> None:
     """Write the run directory (decks, OpenFOAM case, run.json) without running."""
+    from .claim import claimed_run_dir
+    from .dem.registry import require
     from .inputs import render_run_files
-    from .rundir import RunDir, prepare_run_dir
+    from .rundir import RunDir
     from .scene import load_scene, resolve_scene_path
 
     try:
         path = resolve_scene_path(scene)
         sc = load_scene(path)
-        files = render_run_files(sc, str(path), dem)
-        RunDir(prepare_run_dir(outdir)).write(files)
+        files = render_run_files(sc, str(path), require(dem))
+        with claimed_run_dir(outdir, overwrite=overwrite, command="sandstorm render") as run_dir:
+            RunDir(run_dir).write(files)
     except SandstormError as exc:
         _fail(exc)
     for rel in sorted(files):
@@ -61,8 +65,10 @@ def run(
     out: Optional[Path] = typer.Option(None, "--out", help="run directory (default runs/<scene name>)"),
     dem: str = typer.Option("liggghts", help="DEM solver: liggghts or reference"),
     progress: Optional[bool] = typer.Option(None, "--progress/--no-progress", help="progress bar (default: on a terminal)"),
-    restart: bool = typer.Option(False, "--restart", help="continue the coupled run in --out from its last checkpoint"
+    restart: bool = typer.Option(False, "--restart", help="continue the run in --out from its last checkpoint"
                                  " (the scene may raise time.duration_s)"),
+    overwrite: bool = typer.Option(False, "--overwrite", help="replace an earlier run in --out (without it, or"
+                                   " --restart, a directory holding a run is refused)"),
 ) -> None:
     """Run a scene and write log, VTK time series (.pvd) and summary.json."""
     from .run import run_scene
@@ -70,7 +76,7 @@ def run(
 
     stop_on_sigterm()
     try:
-        summary = run_scene(scene, out, dem, show_progress=progress, restart=restart)
+        summary = run_scene(scene, out, dem, show_progress=progress, restart=restart, overwrite=overwrite)
     except SandstormError as exc:
         _fail(exc)
     except KeyboardInterrupt:

@@ -45,6 +45,8 @@ from .dem.registry import make_solver
 from .output.contacts import read_contacts
 from .output.particles import ParticleFrame, iter_particles, read_particles
 from .placement import particle_total
+from .rundir import prepare_run_dir
+from .runlock import RunLock
 from .scene import Scene, load_scene, resolve_scene_path
 from .scene.model import HertzContact
 
@@ -483,14 +485,22 @@ def compare_settling(scene: Scene, run_dirs: dict[str, Path], report: CompareRep
 
 # ------------------------------------------------------------------- main
 def compare(scene_path, out_dir) -> CompareReport:
+    """Both solvers on the scene, in ``out_dir/<solver>`` (rewritten each time: ``out_dir`` is the
+    comparison's, locked while it runs)."""
     path = resolve_scene_path(scene_path)
     scene = load_scene(path)
-    out_dir = Path(out_dir)
     kind = scene_kind(scene)
     report = CompareReport(scene=scene.name, kind=kind)
     if kind == "unsupported":
         report.notes.append("no comparison defined for this scene (need a collision, a bounce or a settling bed)")
         return report
+    out_dir = prepare_run_dir(Path(out_dir))
+    with RunLock(out_dir, "sandstorm compare"):
+        _compare_in(scene, kind, out_dir, report)
+    return report
+
+
+def _compare_in(scene: Scene, kind: str, out_dir: Path, report: CompareReport) -> None:
     frames = {}
     for name in ("liggghts", "reference"):
         rd = out_dir / name
@@ -506,7 +516,6 @@ def compare(scene_path, out_dir) -> CompareReport:
         compare_bounce(scene, frames, report)
     else:
         compare_settling(scene, report.run_dirs, report)
-    return report
 
 
 def _fmt(x) -> str:

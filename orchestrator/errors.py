@@ -120,3 +120,22 @@ class ViewError(SandstormError):
     """``sandstorm view`` was asked for something the run does not hold (a time, a file format)."""
 
     exit_code = 2
+
+
+class UsageError(SandstormError):
+    """A command-line option is unknown, out of range or does not fit the others."""
+
+    exit_code = 2
+
+
+class RunDirError(SandstormError):
+    """A run directory cannot be written: it holds an earlier run (``--overwrite``, ``--restart``)
+    or is not a directory."""
+
+    exit_code = 2
+
+
+class RunDirBusy(RunDirError):
+    """Another live process holds the directory's lock: nothing was touched."""
+
+    exit_code = 6

@@ -1,4 +1,4 @@
-"""One DEM run from a scene file: render, execute, read, summarise."""
+"""One run from a scene file, in a claimed run directory: render, execute, read, summarise."""
 
 from __future__ import annotations
 
@@ -8,14 +8,15 @@ import sys
 from pathlib import Path
 from typing import Optional
 
-from .dem.registry import make_solver
-from .errors import PreflightError, SandstormError
+from .claim import check_run_options, claimed_run_dir
+from .dem.registry import make_solver, require
+from .errors import PreflightError, SandstormError, UsageError
 from .preflight import preflight
 from .progress import RunProgress
 from .gas.clear_air import run_clear_air
 from .inputs import render_run_files, run_record
 from .output.combined import write_particles_and_gas
-from .rundir import RunDir, prepare_run_dir
+from .rundir import RunDir
 from .saltation import measure_saltation
 from .scene import load_scene, resolve_scene_path
 from .stats.bedwind import wind_over_bed
@@ -43,15 +44,16 @@ def air_and_sand(scene, run_dir: Path) -> dict:
     return out
 
 
-def _run_gas_only(scene, path: Path, out_dir: Optional[Path]) -> dict:
+def _run_gas_only(scene, path: Path, out_dir: Optional[Path], overwrite: bool) -> dict:
     """A scene with [gas] and no [coupling]: sandFoam alone (orchestrator.gas.clear_air)."""
-    run_dir = prepare_run_dir(Path(out_dir or default_run_dir(scene.name)))
-    rd = RunDir(run_dir)
-    rd.write({RunDir.RUN_JSON: json.dumps(run_record(scene, str(path), "none (gas only)"), indent=2) + "\n"})
-    summary = run_clear_air(scene, run_dir)
-    (rd.gas / "gas.foam").touch()
-    summary["run_dir"] = str(run_dir)
-    write_summary(run_dir, summary)
+    with claimed_run_dir(Path(out_dir or default_run_dir(scene.name)), overwrite=overwrite,
+                         restartable=False) as run_dir:
+        rd = RunDir(run_dir)
+        rd.write({RunDir.RUN_JSON: json.dumps(run_record(scene, str(path), "none (gas only)"), indent=2) + "\n"})
+        summary = run_clear_air(scene, run_dir)
+        (rd.gas / "gas.foam").touch()
+        summary["run_dir"] = str(run_dir)
+        write_summary(run_dir, summary)
     return summary
 
 
@@ -65,9 +67,12 @@ def run_scene(
     dem: str = "liggghts",
     show_progress: Optional[bool] = None,
     restart: bool = False,
+    overwrite: bool = False,
 ) -> dict:
     """Run a scene with the chosen DEM solver (coupled to the gas when it has one); returns
-    the summary. ``restart`` continues a coupled run in ``out_dir`` from its last checkpoint."""
+    the summary. ``restart`` continues the run in ``out_dir`` from its last checkpoint;
+    ``overwrite`` replaces an earlier run there (without either, one is refused)."""
+    check_run_options(restart, overwrite)
     path = resolve_scene_path(scene_path)
     scene = load_scene(path)
     if scene.gas is not None and scene.coupling is None:
@@ -77,19 +82,28 @@ def run_scene(
                 " to run particles in the gas, give gas.time_step_s for the gas alone, or remove [gas]"
                 " for a dry DEM run"
             )
-        return _run_gas_only(scene, path, out_dir)
+        if restart:
+            raise UsageError(f"{path}: --restart continues DEM runs; a gas-only run (no [coupling]) has no"
+                             " checkpoint: run it again with --overwrite")
+        return _run_gas_only(scene, path, out_dir, overwrite)
+    require(dem)
     findings = preflight(scene)
     errors = [f for f in findings if f.level == "error"]
     if errors:
         raise PreflightError("\n".join(f"{path}: {f.line()}" for f in errors))
-    for f in findings:
-        print(f"{path}: {f.line()}", file=sys.stderr)
     if restart and scene.coupling is None:
         raise SandstormError(f"{path}: --restart continues coupled runs; this scene has no [coupling]")
+    solver = make_solver(dem, scene)
     target_dir = Path(out_dir or default_run_dir(scene.name))
-    if restart and not target_dir.is_dir():
-        raise SandstormError(f"--restart: run directory {target_dir} does not exist")
-    run_dir = prepare_run_dir(target_dir)
+    with claimed_run_dir(target_dir, restart=restart, overwrite=overwrite) as run_dir:
+        for f in findings:
+            print(f"{path}: {f.line()}", file=sys.stderr)
+        return _run_in(scene, path, run_dir, dem, solver, show_progress, restart)
+
+
+def _run_in(scene, path: Path, run_dir: Path, dem: str, solver, show_progress: Optional[bool],
+            restart: bool) -> dict:
+    """The run itself, in a claimed run directory."""
     for name in STALE_OUTPUTS:
         if restart and name == RunDir.POST:
             continue  # the snapshots up to the checkpoint are part of the continued run
@@ -98,7 +112,6 @@ def run_scene(
             shutil.rmtree(target)
         elif target.exists():
             target.unlink()
-    solver = make_solver(dem, scene)
     rd = RunDir(run_dir)
     rd.write(render_run_files(scene, str(path), dem))
     rd.post.mkdir(exist_ok=True)

@@ -16,7 +16,9 @@ it imports nothing from the package but the errors, and every layer may use it.
     pids.json           coupled runs, while live: {"coupler", "sandFoam", "dem": pid, "dem_solver": name}
     failure.txt         a run that stopped early: the fluid step, the time and the error
     exchange-dem/       coupled LIGGGHTS runs: the DEM's exchange files
-    checkpoint/         coupled runs: the last complete checkpoint (built in checkpoint.tmp/)
+    checkpoint/         the last complete checkpoint (built in checkpoint.tmp/; checkpoint.old/
+                        while a newer one is committed)
+    run.lock            while a run writes here: its pid, host, command and start (orchestrator.runlock)
     report/             after ``sandstorm report``: statistics (stats.h5), figures, tables
     view/               after ``sandstorm view``: snapshot pictures and the movie
 """
@@ -24,10 +26,11 @@ it imports nothing from the package but the errors, and every layer may use it.
 from __future__ import annotations
 
 import os
+import shutil
 from pathlib import Path
-from typing import Mapping
+from typing import Mapping, Optional
 
-from .errors import SandstormError
+from .errors import RunDirError
 
 
 def write_atomic(path: Path, text: str | bytes) -> None:
@@ -47,11 +50,11 @@ def write_files(files: Mapping[str, str], out_dir: Path) -> None:
         write_atomic(out_dir / rel, text)
 
 
-def prepare_run_dir(out_dir: Path, force: bool = True) -> Path:
+def prepare_run_dir(out_dir: Path) -> Path:
     """Create the run directory; refuse a path that is a file."""
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
-        raise SandstormError(f"run directory {out_dir} exists and is not a directory")
+        raise RunDirError(f"run directory {out_dir} exists and is not a directory: choose another --out")
     out_dir.mkdir(parents=True, exist_ok=True)
     return out_dir.resolve()
 
@@ -76,6 +79,8 @@ class RunDir:
     DEM_EXCHANGE = "exchange-dem"
     CHECKPOINT = "checkpoint"
     CHECKPOINT_STAGING = "checkpoint.tmp"
+    CHECKPOINT_PREVIOUS = "checkpoint.old"
+    LOCK = "run.lock"
     REPORT = "report"
     VIEW = "view"
     STATS_H5 = "stats.h5"
@@ -154,6 +159,38 @@ class RunDir:
     @property
     def view(self) -> Path:
         return self.path / self.VIEW
+
+    RUN_OUTPUTS = (GAS, POST, PARTICLES_PVD, SUMMARY_JSON, TRANSPORT_CSV, PIDS_JSON, FAILURE_TXT, DEM_EXCHANGE,
+                   CHECKPOINT, CHECKPOINT_STAGING, CHECKPOINT_PREVIOUS, REPORT, VIEW)
+    """What a run (and the commands on a finished run) write besides the inputs; ``--overwrite`` removes them."""
+    RUN_OUTPUT_GLOBS = ("log.*", "dem-*.restart")
+    """The logs of every tool and segment; LIGGGHTS restart files not yet moved into a checkpoint."""
+
+    def previous_run(self) -> Optional[str]:
+        """What earlier run this directory holds ("a finished run (...)", ...), None when it holds none:
+        absent, empty, or only rendered inputs (``sandstorm render``)."""
+        if self.summary_json.is_file():
+            return "a finished run (summary.json)"
+        if self.failure_txt.is_file():
+            first = (self.failure_txt.read_text(errors="replace").splitlines() or [""])[0]
+            return f"a run that stopped early (failure.txt: {first})"
+        logs = sorted(p.name for p in self.path.glob("log.*")) if self.path.is_dir() else []
+        snapshots = self.post.is_dir() and any(self.post.iterdir())
+        if logs or snapshots or self.checkpoint.is_dir():
+            seen = logs[0] if logs else (self.POST + "/" if snapshots else self.CHECKPOINT + "/")
+            return f"a run that did not finish ({seen}, no summary.json)"
+        return None
+
+    def clear_run(self) -> list[Path]:
+        """Remove the outputs of an earlier run (never files this module does not name); returns them."""
+        gone = [self.path / name for name in self.RUN_OUTPUTS if (self.path / name).exists()]
+        gone += [p for pattern in self.RUN_OUTPUT_GLOBS for p in sorted(self.path.glob(pattern)) if p.is_file()]
+        for p in gone:
+            if p.is_dir() and not p.is_symlink():
+                shutil.rmtree(p)
+            else:
+                p.unlink()
+        return gone
 
     def write(self, files: Mapping[str, str]) -> None:
         """Write an input set (``{relative path: text}``) into this directory."""

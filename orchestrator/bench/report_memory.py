@@ -48,7 +48,7 @@ def make_run(work: Path, interval: float) -> Path:
     run_dir = work / f"run-{interval:g}"
     if not (run_dir / "summary.json").is_file():
         t = time.perf_counter()
-        run_scene(scene, run_dir, show_progress=False)
+        run_scene(scene, run_dir, show_progress=False, overwrite=True)
         print(f"ran {scene.name} in {time.perf_counter() - t:.0f} s", file=sys.stderr)
     return run_dir
 

@@ -12,7 +12,7 @@ from importlib import import_module
 from pathlib import Path
 from typing import Optional
 
-from ..errors import SandstormError
+from ..errors import SandstormError, UsageError
 from ..scene import Scene
 from .base import DemPeer, DemSolver
 
@@ -35,6 +35,13 @@ def available() -> tuple[str, ...]:
     return tuple(BACKENDS)
 
 
+def require(name: str) -> str:
+    """``name`` if it is a DEM of this registry, else a UsageError naming the allowed ones."""
+    if name not in BACKENDS:
+        raise UsageError(f"--dem {name!r} is not a known solver; allowed: {', '.join(BACKENDS)}")
+    return name
+
+
 def make_solver(name: str, scene: Scene, **kwargs) -> DemSolver:
     """The DEM ``name`` as a solver of ``scene`` (``kwargs`` go to its constructor)."""
     return _load(name, "solver")(scene, **kwargs)
@@ -47,10 +54,7 @@ def make_peer(name: str, scene: Scene, run_dir: Path, exchange_dir: Optional[Pat
 
 
 def _load(name: str, role: str):
-    try:
-        target = getattr(BACKENDS[name], role)
-    except KeyError:
-        raise SandstormError(f"--dem {name!r} is not a known solver; allowed: {', '.join(BACKENDS)}") from None
+    target = getattr(BACKENDS[require(name)], role)
     module, cls = target.split(":")
     try:
         return getattr(import_module(module), cls)

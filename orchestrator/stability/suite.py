@@ -34,8 +34,9 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..errors import SandstormError
+from ..errors import RunDirBusy, SandstormError
 from ..preflight import preflight
+from ..runlock import RunLock
 from ..scene import Scene, scene_from_dict
 from ..watchdog import Watchdog, elastic_energy_j, max_overlap_fraction
 from .cases import CASES, Case, case_by_name
@@ -262,7 +263,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f"error: {exc.args[0]}", file=sys.stderr)
         return 2
     t0 = time.perf_counter()
-    results = run_suite(cases, args.out, args.dem)
+    args.out.mkdir(parents=True, exist_ok=True)
+    try:
+        with RunLock(args.out, "sandstorm stability"):
+            results = run_suite(cases, args.out, args.dem)
+    except RunDirBusy as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
     print()
     print(format_table(results))
     bad = [r for r in results if not r.ok]

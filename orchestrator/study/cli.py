@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Optional
 
 from ..errors import SandstormError
+from ..runlock import RunLock
 from .metrics import QOIS, Estimate, RunMetrics
 from .plan import Point, plan
 from .plot import PLOT_FILE, plot_pareto
@@ -51,13 +52,26 @@ def main(study_file: Path, out: Optional[Path] = None, jobs: Optional[int] = Non
         print(f"error: {exc}", file=sys.stderr)
         return exc.exit_code
     out_dir = (Path(out) if out is not None else Path("runs") / f"study-{study.name}").resolve()
+    if out_dir.exists() and not out_dir.is_dir():
+        print(f"error: study directory {out_dir} exists and is not a directory: choose another --out", file=sys.stderr)
+        return 2
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
-        if Path(study_file).resolve() != (out_dir / "study.toml").resolve():
-            shutil.copyfile(study_file, out_dir / "study.toml")
+        with RunLock(out_dir, "sandstorm study"):
+            return _study_in(study, points, study_file, out_dir, jobs, reuse, table_only)
+    except SandstormError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
     except OSError as exc:
         print(f"error: study directory {out_dir}: {exc}", file=sys.stderr)
         return 2
+
+
+def _study_in(study: Study, points: list[Point], study_file: Path, out_dir: Path, jobs: Optional[int],
+              reuse: bool, table_only: bool) -> int:
+    """The study in its locked directory: run (or reuse) the points, then the tables and plots."""
+    if Path(study_file).resolve() != (out_dir / "study.toml").resolve():
+        shutil.copyfile(study_file, out_dir / "study.toml")
     n_jobs = jobs or study.spec.job_count
     runnable = sum(p.needs_run for p in points)
     _echo(f"[study] {study.name}: {len(points)} settings, {runnable} runs, up to {n_jobs} at once, in {out_dir}")

@@ -51,9 +51,10 @@ class PointRun:
 
 
 def run_command(scene_file: Path, run_dir: Path, dem: str) -> list[str]:
-    """``sandstorm run SCENE --out DIR --no-progress`` with this interpreter (the same installation)."""
+    """``sandstorm run SCENE --out DIR --no-progress --overwrite`` with this interpreter (the same
+    installation). A point that runs is run anew: one to keep is skipped before (``--reuse``)."""
     return [sys.executable, "-m", "orchestrator.cli", "run", str(scene_file), "--out", str(run_dir),
-            "--dem", dem, "--no-progress"]
+            "--dem", dem, "--no-progress", "--overwrite"]
 
 
 def write_point(point: Point, point_dir: Path, header: str) -> Path:
