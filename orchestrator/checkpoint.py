@@ -1,21 +1,23 @@
-"""Checkpoints of a coupled run: what a restart needs to continue the same trajectory.
+"""Checkpoints: what a restart needs to continue the same trajectory, for every kind of run.
 
 ``RUN/checkpoint/`` holds
 
-- ``checkpoint.json``: the fluid step, its time, the DEM solver, the gas time directory and
-  the scene the run had (a restart must use the same scene, apart from its duration and
-  checkpoint interval);
-- ``coupler.npz``: the coupler's own state (the concurrent schedule's lag carry, the
-  transport-rate rows so far, the running maxima);
+- ``checkpoint.json``: the run's step, its time, the DEM solver, the gas time directory (coupled
+  runs) and the scene the run had (a restart must use the same scene, apart from its duration
+  and checkpoint interval);
 - ``dem.restart`` (LIGGGHTS ``write_restart``: positions, velocities, spins, contact
-  histories) or ``dem.pkl`` (the reference engine's whole state).
+  histories) or ``dem.pkl`` (the reference engine's whole state);
+- coupled runs: ``coupler.npz``, the coupler's own state (the concurrent schedule's lag carry,
+  the transport-rate rows so far, the running maxima).
 
-The gas state is the OpenFOAM time directory ``gas/<time>``, written with 17 significant
-digits so the restart reads back the very numbers the solver held.
+A coupled run's gas state is the OpenFOAM time directory ``gas/<time>``, written with 17
+significant digits so the restart reads back the very numbers the solver held.
 
 A checkpoint is built in ``checkpoint.tmp/`` and renamed to ``checkpoint/`` only when
 complete; the previous one stays as ``checkpoint.old/`` until then. A crash at any moment
 therefore leaves the last complete checkpoint in place, never a half-written one.
+Coupled runs checkpoint from the coupler (``orchestrator.coupling.coupler``), dry runs from
+their DEM solver (``orchestrator.dem.<name>``), both through :func:`save`.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ import re
 import shutil
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -45,13 +47,19 @@ SNAPSHOT = re.compile(r"^(particles|particles_boundingBox|contacts)_(\d+)\.(vtp|
 @dataclass(frozen=True)
 class CheckpointInfo:
     step: int
-    """fluid step of the checkpoint"""
+    """the run's step at the checkpoint: the fluid step of a coupled run, the DEM step of a dry one"""
     time_s: float
     dem_step: int
     dem: str
     gas_time: str
-    """name of the gas's time directory at the checkpoint"""
+    """name of the gas's time directory at the checkpoint ("" for a run without gas)"""
     scene: dict
+
+    @classmethod
+    def dry(cls, scene: Scene, dem: str, dem_step: int) -> "CheckpointInfo":
+        """The checkpoint of a run without gas after DEM step ``dem_step``."""
+        return cls(step=dem_step, time_s=dem_step * scene.time.dem_dt_s, dem_step=dem_step, dem=dem, gas_time="",
+                   scene=comparable(scene))
 
 
 def comparable(scene: Scene) -> dict:
@@ -80,6 +88,12 @@ def load_coupler_state(directory: Path) -> dict:
     with np.load(directory / COUPLER_FILE) as z:
         return {"carry": z["carry"], "transport": z["transport"], "worst": float(z["worst"]),
                 "bounded": int(z["bounded"])}
+
+
+def save(run_dir: Path, info: CheckpointInfo, fill: Callable[[Path], None]) -> Path:
+    """Build a checkpoint: ``fill(staging)`` writes the solvers' state, then it is committed."""
+    fill(begin(run_dir))
+    return commit(run_dir, info)
 
 
 def commit(run_dir: Path, info: CheckpointInfo) -> Path:
@@ -135,8 +149,8 @@ def for_restart(run_dir: Path, scene: Scene, dem: str) -> tuple[Path, Checkpoint
     """The checkpoint a restart continues from, after checking it matches ``scene`` and ``dem``."""
     found = latest(run_dir)
     if found is None:
-        raise RestartError(f"{run_dir}: no complete checkpoint to restart from (coupled runs write"
-                           f" {RunDir.CHECKPOINT}/ at output.checkpoint_interval_s and at their end)")
+        raise RestartError(f"{run_dir}: no complete checkpoint to restart from (a run writes"
+                           f" {RunDir.CHECKPOINT}/ at output.checkpoint_interval_s and at its end)")
     directory, info = found
     if info.dem != dem:
         raise RestartError(f"{directory}: the checkpoint is of --dem {info.dem}; restart with --dem {info.dem}")
@@ -146,10 +160,19 @@ def for_restart(run_dir: Path, scene: Scene, dem: str) -> tuple[Path, Checkpoint
         shown = "; ".join(changed[:4]) + ("; ..." if len(changed) > 4 else "")
         raise RestartError(f"{directory}: the scene differs from the checkpointed run ({shown}); only"
                            " time.duration_s and output.checkpoint_interval_s may change on a restart")
-    end = scene.fluid_steps
-    if end <= info.step:
-        raise RestartError(f"{directory}: the checkpoint is at t = {info.time_s:g} s (fluid step {info.step});"
+    if scene.time.steps <= info.dem_step:
+        raise RestartError(f"{directory}: the checkpoint is at t = {info.time_s:g} s (DEM step {info.dem_step});"
                            f" time.duration_s = {scene.time.duration_s} ends no later: raise it to continue")
+    return directory, info
+
+
+def prepare_restart(run_dir: Path, scene: Scene, dem: str,
+                    gas_case: Optional[Path] = None) -> tuple[Path, CheckpointInfo]:
+    """The checkpoint to continue from (:func:`for_restart`), with the run directory made ready:
+    outputs after it removed, the logs so far kept aside."""
+    directory, info = for_restart(run_dir, scene, dem)
+    prune_after(run_dir, info, gas_case)
+    set_aside_logs(run_dir, info.step)
     return directory, info
 
 
@@ -162,8 +185,11 @@ def _differences(old, new, prefix: str = ""):
 
 
 def prune_after(run_dir: Path, info: CheckpointInfo, gas_case: Optional[Path]) -> list[Path]:
-    """Remove outputs written after the checkpoint (a restart writes them again). Returns them."""
-    removed: list[Path] = []
+    """Remove outputs written after the checkpoint (a restart writes them again), and LIGGGHTS
+    restart files a stopped run left before moving them into a checkpoint. Returns them."""
+    removed = [f for f in sorted(Path(run_dir).glob(RunDir.DEM_RESTART_FILES)) if f.is_file()]
+    for f in removed:
+        f.unlink()
     post = RunDir(run_dir).post
     if post.is_dir():
         for f in post.iterdir():

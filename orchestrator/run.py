@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 from typing import Optional
 
+from . import checkpoint
 from .claim import check_run_options, claimed_run_dir
 from .dem.registry import make_solver, require
 from .errors import PreflightError, SandstormError, UsageError
@@ -91,8 +92,6 @@ def run_scene(
     errors = [f for f in findings if f.level == "error"]
     if errors:
         raise PreflightError("\n".join(f"{path}: {f.line()}" for f in errors))
-    if restart and scene.coupling is None:
-        raise SandstormError(f"{path}: --restart continues coupled runs; this scene has no [coupling]")
     solver = make_solver(dem, scene)
     target_dir = Path(out_dir or default_run_dir(scene.name))
     with claimed_run_dir(target_dir, restart=restart, overwrite=overwrite) as run_dir:
@@ -104,6 +103,8 @@ def run_scene(
 def _run_in(scene, path: Path, run_dir: Path, dem: str, solver, show_progress: Optional[bool],
             restart: bool) -> dict:
     """The run itself, in a claimed run directory."""
+    if restart:
+        checkpoint.for_restart(run_dir, scene, dem)  # a refused restart changes nothing
     for name in STALE_OUTPUTS:
         if restart and name == RunDir.POST:
             continue  # the snapshots up to the checkpoint are part of the continued run
@@ -129,8 +130,9 @@ def _run_in(scene, path: Path, run_dir: Path, dem: str, solver, show_progress: O
         (rd.gas / "gas.foam").touch()  # ParaView's handle on the OpenFOAM case
         GasSolver(scene).export_vtk(run_dir)
     else:
+        restore = checkpoint.prepare_restart(run_dir, scene, dem)[0] if restart else None
         with RunProgress(f"{scene.name} ({dem})", scene.time.dem_dt_s, enabled=show_progress) as progress:
-            wall = solver.execute(run_dir, progress=progress)
+            wall = solver.execute(run_dir, progress=progress, restore=restore)
     result = solver.read_results(run_dir)
     if result.particle_count_end != result.particle_count_start:
         raise SandstormError(

@@ -163,7 +163,9 @@ class RunDir:
     RUN_OUTPUTS = (GAS, POST, PARTICLES_PVD, SUMMARY_JSON, TRANSPORT_CSV, PIDS_JSON, FAILURE_TXT, DEM_EXCHANGE,
                    CHECKPOINT, CHECKPOINT_STAGING, CHECKPOINT_PREVIOUS, REPORT, VIEW)
     """What a run (and the commands on a finished run) write besides the inputs; ``--overwrite`` removes them."""
-    RUN_OUTPUT_GLOBS = ("log.*", "dem-*.restart")
+    DEM_RESTART_FILES = "dem-*.restart"
+    """LIGGGHTS restart files as the DEM writes them, before they are moved into a checkpoint."""
+    RUN_OUTPUT_GLOBS = ("log.*", DEM_RESTART_FILES)
     """The logs of every tool and segment; LIGGGHTS restart files not yet moved into a checkpoint."""
 
     def previous_run(self) -> Optional[str]:

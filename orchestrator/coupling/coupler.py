@@ -204,9 +204,7 @@ def run_coupled(
     restore = None
     place = place_for(run_dir)
     if restart:
-        restore, info = checkpoint.for_restart(run_dir, scene, dem)
-        checkpoint.prune_after(run_dir, info, GasSolver.case_dir(run_dir))
-        checkpoint.set_aside_logs(run_dir, info.step)
+        restore, info = checkpoint.prepare_restart(run_dir, scene, dem, GasSolver.case_dir(run_dir))
         state = CouplerState.load(restore, info.step)
         if gas is None:
             gas = GasSolver(scene, options=case_options(scene, start_time=info.gas_time), exchange_dir=place.gas)
@@ -380,14 +378,16 @@ class CouplerLoop:
     def write_checkpoint(self, n: int) -> None:
         """Build the checkpoint of fluid step n in staging and commit it (see orchestrator.checkpoint)."""
         t_n = n * self.dt_f
-        staging = checkpoint.begin(self.run_dir)
-        self.peer.save_checkpoint(n, staging)
-        self.state.save(staging)
         info = checkpoint.CheckpointInfo(
             step=n, time_s=t_n, dem_step=n * self.cadence.dem_steps, dem=self.dem,
             gas_time=checkpoint.gas_time_name(self.gas.case, t_n), scene=checkpoint.comparable(self.scene),
         )
-        checkpoint.commit(self.run_dir, info)
+
+        def fill(staging: Path) -> None:
+            self.peer.save_checkpoint(n, staging)
+            self.state.save(staging)
+
+        checkpoint.save(self.run_dir, info, fill)
 
     def fail(self, exc: BaseException) -> None:
         """A failure, a dead solver or Ctrl-C: keep what was written readable and stop the

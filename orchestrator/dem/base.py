@@ -17,7 +17,8 @@ Adding a third DEM:
 
 1. create ``orchestrator/dem/<name>/`` with a ``DemSolver`` subclass (``name``, ``label``,
    ``input_files``, ``execute``, ``read_results``; ``results.collect_results`` reads the
-   shared snapshot layout) and a class that satisfies ``DemPeer`` (``stop(timeout_s)``
+   shared snapshot layout; ``execute`` writes checkpoints and continues from one) and a class
+   that satisfies ``DemPeer`` (``stop(timeout_s)``
    included; ``pid`` None when it runs in the coupler's process);
 2. add one line to ``orchestrator.dem.registry.BACKENDS`` naming both classes;
 3. write the same outputs as the others (same snapshot steps, same fields), so that
@@ -82,8 +83,11 @@ class DemSolver(ABC):
         rd.post.mkdir(parents=True, exist_ok=True)
 
     @abstractmethod
-    def execute(self, run_dir: Path, progress: Optional[ProgressCallback] = None) -> float:
-        """Run to the scene's duration; return the wall time in s. Raise SolverFailed on failure."""
+    def execute(self, run_dir: Path, progress: Optional[ProgressCallback] = None,
+                restore: Optional[Path] = None) -> float:
+        """Run to the scene's duration, committing a checkpoint (``orchestrator.checkpoint``) every
+        ``output.checkpoint_interval_s`` and at the end; with ``restore`` (a checkpoint directory)
+        continue from it. Return the wall time in s; raise SolverFailed on failure."""
 
     @abstractmethod
     def read_results(self, run_dir: Path) -> DemResult:

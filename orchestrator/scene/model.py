@@ -174,8 +174,8 @@ class Output(_Frozen):
     contacts: bool = Field(False, description="also dump per-contact forces (VTK) at each particle output")
     checkpoint_interval_s: Optional[Positive] = Field(
         None,
-        description="coupled runs: write a restartable checkpoint this often (a whole multiple of"
-        " particles_interval_s, when the gas writes its fields); one is always written at the end",
+        description="write a restartable checkpoint this often (a whole multiple of particles_interval_s,"
+        " when the gas writes its fields); one is always written at the end",
     )
 
 
@@ -525,6 +525,12 @@ class Scene(_Frozen):
         """Fluid steps between checkpoints (0: only at the end of the run)."""
         ck = self.output.checkpoint_interval_s
         return 0 if ck is None else steps_every(ck, self._coupling().fluid_dt_s)
+
+    @property
+    def dem_steps_per_checkpoint(self) -> int:
+        """DEM steps between checkpoints (0: only at the end of the run)."""
+        ck = self.output.checkpoint_interval_s
+        return 0 if ck is None else steps_every(ck, self.time.dem_dt_s)
 
     def _coupling(self) -> "Coupling":
         if self.coupling is None:

@@ -33,8 +33,9 @@ DEM_READER = "dem"
 COUPLER_READER = "coupler"
 
 
-def restart_file_name(step: int) -> str:
-    """The LIGGGHTS restart file the worker writes after fluid step ``step`` (in the run dir)."""
+def restart_file_name(step: int | str) -> str:
+    """The LIGGGHTS restart file written after ``step`` (in the run dir): the coupled worker's
+    after a fluid step, a dry run's after a DEM step; ``"*"``: LIGGGHTS' own pattern."""
     return f"dem-{step}.restart"
 
 

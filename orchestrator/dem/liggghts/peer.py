@@ -21,13 +21,11 @@ from ...placement import particle_total
 from ...process import ManagedProcess, exit_text
 from ...rundir import RunDir
 from ...scene import Scene
-from .deck import render_deck
+from .deck import CHECKPOINT_FILE, RESTART_DECK, render_deck
 from .exchange import DemExchange, restart_file_name
 from .runner import LiggghtsSolver
 
 WORKER_LOG = "log.liggghts-worker"
-RESTART_DECK = "in.liggghts-restart"
-CHECKPOINT_FILE = "dem.restart"
 
 
 class LiggghtsPeer:
@@ -74,7 +72,8 @@ class LiggghtsPeer:
         ]
         if restore is not None:
             rel = os.path.relpath(Path(restore) / CHECKPOINT_FILE, self.run_dir)
-            (self.run_dir / RESTART_DECK).write_text(render_deck(self.scene, restart_file=rel))
+            deck = render_deck(self.scene, restart_file=rel, first_step=first_step * c.dem_steps_per_fluid_step)
+            (self.run_dir / RESTART_DECK).write_text(deck)
             argv += ["--deck", RESTART_DECK]
         self._log = open(self.run_dir / WORKER_LOG, "wb")
         env = dict(os.environ)

@@ -18,10 +18,8 @@ from ...rundir import RunDir
 from ...scene import Scene
 from . import thermo
 from .cadence import Cadence
-from .engine import SOLVER_LABEL, ReferenceEngine
-from .solver import ReferenceDem
-
-CHECKPOINT_FILE = "dem.pkl"
+from .engine import SOLVER_LABEL
+from .solver import CHECKPOINT_FILE, ReferenceDem
 
 
 class ReferencePeer:
@@ -58,7 +56,7 @@ class ReferencePeer:
             self._log.write(thermo.header(self.scene, self.engine))
             self._outputs(0)
         else:
-            self.engine = ReferenceEngine.load_state(self.scene, Path(restore) / CHECKPOINT_FILE)
+            self.engine = self.solver.restored_engine(restore)
             expected = first_step * self.k
             if self.engine.step_count != expected:
                 raise SolverFailed(self.label, f"checkpoint holds DEM step {self.engine.step_count},"

@@ -3,7 +3,9 @@
 ``write_input`` writes ``reference.json`` (the resolved numbers the run uses),
 ``execute`` runs the scene in this process and writes ``log.reference`` (:mod:`.thermo`),
 ``post/particles_<step>.vtp`` every output interval from step 0 (:mod:`.cadence`), ``post/contacts_<step>.txt`` when the scene asks for
-contacts; ``read_results`` checks the snapshots and writes ``particles.pvd``.
+contacts; ``read_results`` checks the snapshots and writes ``particles.pvd``. A checkpoint
+(the engine's whole state, ``dem.pkl``) is saved every ``output.checkpoint_interval_s`` and at
+the end; ``execute(..., restore=checkpoint)`` continues from one, bit for bit.
 
 A particle leaving through a non-periodic boundary, or a non-finite value, raises
 :class:`SolverFailed` naming the step, the particle and the quantity.
@@ -16,6 +18,7 @@ import time
 from pathlib import Path
 from typing import Optional
 
+from ... import checkpoint
 from ...errors import SolverFailed
 from ...output.contacts import write_contacts
 from ...output.particles import write_particles
@@ -29,6 +32,7 @@ from .cadence import Cadence
 from .engine import SOLVER_LABEL, SPHERE_INERTIA_FACTOR, ReferenceEngine
 
 INPUT_FILE = "reference.json"
+CHECKPOINT_FILE = "dem.pkl"
 
 
 class ReferenceDem(DemSolver):
@@ -72,28 +76,34 @@ class ReferenceDem(DemSolver):
     def input_files(self) -> dict[str, str]:
         return {INPUT_FILE: json.dumps(self.input_record(), indent=2) + "\n"}
 
-    def execute(self, run_dir: Path, progress: Optional[ProgressCallback] = None) -> float:
+    def execute(self, run_dir: Path, progress: Optional[ProgressCallback] = None,
+                restore: Optional[Path] = None) -> float:
         run_dir = Path(run_dir)
         RunDir(run_dir).post.mkdir(parents=True, exist_ok=True)
         total = self.scene.time.steps
         cadence = Cadence.of(self.scene)
+        ck_every = self.scene.dem_steps_per_checkpoint
         log_path = RunDir(run_dir).log(self.name)
         t0 = time.perf_counter()
         with open(log_path, "w", buffering=1) as log:
             try:
-                eng = self.create_engine()
+                eng = self.create_engine() if restore is None else self.restored_engine(restore)
                 self.engine = eng
+                start = eng.step_count
                 log.write(thermo.header(self.scene, eng))
-                log.write(thermo.line(eng, time.perf_counter() - t0))
-                self.write_snapshot(run_dir, eng)
+                if restore is None:
+                    log.write(thermo.line(eng, time.perf_counter() - t0))
+                    self.write_snapshot(run_dir, eng)
                 report_every = max(1, min(cadence.thermo_every, cadence.dump_every, max(total // 200, 1)))
-                for stop in cadence.stops(0, total, report_every):
+                for stop in cadence.stops(start, total, report_every, *([ck_every] if ck_every else [])):
                     eng.step(stop - eng.step_count)
                     if cadence.thermo(stop) or stop == total:
                         eng.check()
                         log.write(thermo.line(eng, time.perf_counter() - t0))
                     if cadence.snapshot(stop):
                         self.write_snapshot(run_dir, eng)
+                    if stop == total or (ck_every and stop % ck_every == 0):
+                        self.save_checkpoint(run_dir, eng)
                     if progress:
                         progress(stop, total)
             except SolverFailed as exc:
@@ -101,11 +111,20 @@ class ReferenceDem(DemSolver):
                 log.flush()
                 raise SolverFailed(SOLVER_LABEL, exc.reason, run_dir=run_dir, log_file=log_path) from None
             wall = time.perf_counter() - t0
-            log.write(f"Loop time of {wall:.6g} s for {total} steps with {eng.n} atoms;"
+            log.write(f"Loop time of {wall:.6g} s for {total - start} steps with {eng.n} atoms;"
                       f" {eng.rebuilds} neighbour list builds\n")
         self._last_wall = wall
         self._rebuilds = eng.rebuilds
         return wall
+
+    def restored_engine(self, directory: Path) -> ReferenceEngine:
+        """The engine of a checkpoint (``orchestrator.checkpoint``), continuing bit for bit."""
+        return ReferenceEngine.load_state(self.scene, Path(directory) / CHECKPOINT_FILE)
+
+    def save_checkpoint(self, run_dir: Path, eng: ReferenceEngine) -> None:
+        """Commit a checkpoint of the engine now (its whole state)."""
+        info = checkpoint.CheckpointInfo.dry(self.scene, self.name, eng.step_count)
+        checkpoint.save(run_dir, info, lambda staging: eng.save_state(staging / CHECKPOINT_FILE))
 
     def read_results(self, run_dir: Path) -> DemResult:
         extra = {"reference_inertia_factor": self.inertia_factor}
