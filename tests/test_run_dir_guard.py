@@ -132,13 +132,17 @@ def test_a_finished_run_is_kept_unless_overwrite(tmp_path):
 
 def test_a_stopped_run_is_kept_too(tmp_path):
     """SIGTERM stops a run as Ctrl-C does: the lock goes, and the unfinished run is not overwritten."""
-    scene = small_scene(tmp_path, duration_s=1.0)
+    scene = small_scene(tmp_path, duration_s=0.5)
     run_dir = tmp_path / "run"
     proc = subprocess.Popen(sandstorm("run", scene, "--out", run_dir, "--dem", "reference", "--no-progress"),
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=dict(os.environ, PYTHONPATH=str(ROOT)))
     try:
         wait_for_owner(run_dir / LOCK_FILE, proc)
+        deadline = time.monotonic() + 120
+        while not RunDir(run_dir).log("reference").is_file():  # the run has begun writing
+            assert proc.poll() is None and time.monotonic() < deadline, "the run did not start"
+            time.sleep(0.005)
         proc.send_signal(signal.SIGTERM)
         _, err = proc.communicate(timeout=120)
     finally:
