@@ -242,12 +242,52 @@ def stability(ctx: typer.Context) -> None:
     raise typer.Exit(stability_main(list(ctx.args)))
 
 
+def usage_line(exc: Exception, argv: list[str]) -> str:
+    """A command-line mistake as one line: the command, what is wrong (with the value given, when
+    the message leaves it out), where the options are listed."""
+    ctx = getattr(exc, "ctx", None)
+    where = ctx.command_path if ctx is not None else " ".join(["sandstorm", *argv[:1]])
+    message = exc.format_message()
+    given = _given(getattr(exc, "param", None), argv)
+    if given is not None and given not in message:
+        message = f"{message.rstrip('.')} (given: {given!r})"
+    return f"error: {where}: {message} (see {where} --help)"
+
+
+def _given(param, argv: list[str]) -> Optional[str]:
+    """What the user wrote for the option ``param`` (None for arguments or when absent)."""
+    for opt in getattr(param, "opts", None) or []:
+        if not opt.startswith("-"):
+            continue
+        for i, arg in enumerate(argv):
+            if arg == opt and i + 1 < len(argv):
+                return argv[i + 1]
+            if arg.startswith(opt + "="):
+                return arg.split("=", 1)[1]
+    return None
+
+
+def _is_usage_error(exc: Exception) -> bool:
+    """Click's exceptions (typer may bundle its own click, so they are known by what they offer)."""
+    return callable(getattr(exc, "format_message", None)) and isinstance(getattr(exc, "exit_code", None), int)
+
+
 def main() -> None:
+    """The console entry point: a command-line mistake is one line, like every other error."""
+    argv = sys.argv[1:]
     try:
-        app()
-    except KeyboardInterrupt:
+        code = app(args=argv, prog_name="sandstorm", standalone_mode=False)
+    except (KeyboardInterrupt, typer.Abort):
         typer.echo(INTERRUPTED, err=True)
         sys.exit(130)
+    except Exception as exc:
+        if not _is_usage_error(exc):
+            raise
+        if type(exc).__name__ == "NoArgsIsHelpError":  # the help is printed already
+            sys.exit(exc.exit_code)
+        typer.echo(usage_line(exc, argv), err=True)
+        sys.exit(exc.exit_code)
+    sys.exit(code if isinstance(code, int) else 0)
 
 
 if __name__ == "__main__":

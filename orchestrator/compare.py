@@ -565,7 +565,7 @@ def main(scene_path=None, out_dir=None) -> int:
             out_dir = Path("runs") / f"compare-{load_scene(resolve_scene_path(scene_path)).name}"
         report = compare(scene_path, out_dir)
     except SandstormError as exc:
-        print(str(exc), file=sys.stderr)
+        print(f"error: {exc}", file=sys.stderr)
         return exc.exit_code
     print_report(report)
     return 0 if report.passed else 1

@@ -11,7 +11,7 @@ from typing import Optional
 from . import checkpoint
 from .claim import check_run_options, claimed_run_dir
 from .dem.registry import make_solver, require
-from .errors import PreflightError, SandstormError, UsageError
+from .errors import PreflightError, SandstormError, SceneError, UsageError
 from .preflight import preflight
 from .progress import RunProgress
 from .gas.clear_air import run_clear_air
@@ -78,11 +78,10 @@ def run_scene(
     scene = load_scene(path)
     if scene.gas is not None and scene.coupling is None:
         if scene.gas.time_step_s is None:
-            raise SandstormError(
-                f"{path}: scene has [gas] but no [coupling]: add [coupling] (fluid_dt_s, drag_law ...)"
-                " to run particles in the gas, give gas.time_step_s for the gas alone, or remove [gas]"
-                " for a dry DEM run"
-            )
+            raise SceneError(path, [
+                "gas.time_step_s: required field is missing (a scene with [gas] and no [coupling] runs the"
+                " gas alone); or add [coupling] (fluid_dt_s, drag_law ...) to run particles in the gas, or"
+                " remove [gas] for a dry DEM run"])
         if restart:
             raise UsageError(f"{path}: --restart continues DEM runs; a gas-only run (no [coupling]) has no"
                              " checkpoint: run it again with --overwrite")

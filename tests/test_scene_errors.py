@@ -53,9 +53,9 @@ BAD = [
     ("particles.fill_y_min_m", 0.029, ["fill_y_min_m = 0.029", "must be below fill_y_max_m"]),
     ("gravity.acceleration_m_s2", -9.81, ["gravity.acceleration_m_s2", "greater than 0"]),
     ("bed.frozen_below_m", 0.5, ["bed.frozen_below_m = 0.5", "below domain.height_y_m"]),
-    ("walls.bottom", "yes please", ["walls.bottom", "valid boolean"]),
+    ("walls.bottom", "yes please", ["walls.bottom", "not a boolean; allowed: true or false"]),
     ("coupling.fluid_dt_s", 2e-5, ["[coupling] needs a [gas] section"]),
-    ("name", "my scene!", ["name", "'my scene!'", "pattern"]),
+    ("name", "my scene!", ["name", "'my scene!'", "allowed: 1 to 80 letters, digits"]),
     ("time.dem_dt_s", float("nan"), ["time.dem_dt_s", "finite number"]),
 ]
 

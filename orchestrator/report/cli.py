@@ -183,6 +183,9 @@ def kappa_phrase(fit: LogLaw) -> str:
 
 def main(run_dir, window=None, bins: int = 100, out=None, findings_only: bool = False) -> int:
     """Entry point for ``sandstorm report``; returns the exit code."""
+    if not Path(run_dir).is_dir():
+        print(f"error: {run_dir}: no such run directory", file=sys.stderr)
+        return 2
     try:
         if findings_only:
             rdir = Path(out) if out is not None else RunDir(run_dir).report

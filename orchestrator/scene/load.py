@@ -62,13 +62,31 @@ def _describe(err: dict[str, Any], data: dict[str, Any]) -> str:
     if kind == "extra_forbidden":
         return f"{field}: unknown field (value {_show(err.get('input'))}){_known_fields(loc, data)}"
     if kind == "union_tag_invalid" or kind == "union_tag_not_found":
-        return f"{field}: contact.law = {_show(_lookup(data, loc + ('law',)))} is not a known law; allowed: 'hertz', 'hooke/stiffness'"
+        law = _lookup(data, loc + ("law",))
+        if law is None:
+            return f"{field}.law: required field is missing; allowed: 'hertz', 'hooke/stiffness'"
+        return f"{field}.law = {_show(law)}: not a known law; allowed: 'hertz', 'hooke/stiffness'"
     if kind == "value_error" and not loc:
         return msg
     value = err.get("input")
     if kind == "value_error":
-        return f"[{field}] {msg}"
+        return _section_problem(field, loc, msg, data)
+    if kind == "string_pattern_mismatch":
+        return f"{field} = {_show(value)}: not allowed{_allowed_hint(loc, data, ' allowed: ')}".replace(
+            "not allowed; allowed:", "allowed:")
+    if kind == "bool_parsing":
+        return f"{field} = {_show(value)}: not a boolean; allowed: true or false"
     return f"{field} = {_show(value)}: {msg.lower() if msg[:5] == 'Input' else msg}"
+
+
+def _section_problem(field: str, loc: tuple, msg: str, data: dict[str, Any]) -> str:
+    """A section's own check: ``section.name = ...`` when the message starts with one of its
+    fields (``depth_z_m = 0.01 is only ...``), else ``section: message``."""
+    head = msg.split(" ", 1)[0]
+    model = _model_at(loc, data)
+    if model is not None and head in model.model_fields:
+        return f"{field}.{msg}"
+    return f"{field}: {msg}"
 
 
 def _clean_loc(loc: tuple) -> tuple:
@@ -124,12 +142,15 @@ def _known_fields(loc: tuple, data: dict[str, Any]) -> str:
     return "; allowed fields: " + ", ".join(model.model_fields)
 
 
-def _allowed_hint(loc: tuple, data: dict[str, Any]) -> str:
+def _allowed_hint(loc: tuple, data: dict[str, Any], form: str = " (") -> str:
+    """The field's description, as `` (description)`` or, with ``form = "; allowed: "``, as a clause."""
     model = _model_at(loc[:-1], data)
     if model is None or loc[-1] not in model.model_fields:
         return ""
     desc = model.model_fields[loc[-1]].description
-    return f" ({desc})" if desc else ""
+    if not desc:
+        return ""
+    return f" ({desc})" if form == " (" else f";{form}{desc}"
 
 
 def _show(value: Any) -> str:

@@ -275,7 +275,7 @@ class Gas(_Frozen):
     time_step_s: Optional[Positive] = Field(
         None, description="gas-only scenes (no [coupling]): the gas's time step; coupled scenes use coupling.fluid_dt_s"
     )
-    mesh: GasMesh
+    mesh: GasMesh = Field(description="a [gas.mesh] table: cells_x, cells_y, ...")
 
     @model_validator(mode="after")
     def _check(self) -> "Gas":
@@ -336,13 +336,14 @@ class Coupling(_Frozen):
 class Scene(_Frozen):
     """One simulation, as read from a scene file."""
 
-    name: Annotated[str, Field(min_length=1, max_length=80, pattern=r"^[A-Za-z0-9_.-]+$")]
+    name: Annotated[str, Field(min_length=1, max_length=80, pattern=r"^[A-Za-z0-9_.-]+$",
+                               description="1 to 80 letters, digits, '-', '_' or '.'")]
     description: str = ""
-    domain: Domain
-    particles: Particles
-    contact: Contact
-    time: Time
-    output: Output
+    domain: Domain = Field(description="a [domain] table: dimension, length_x_m, height_y_m, ...")
+    particles: Particles = Field(description="a [particles] table: count, diameter_m, density_kg_m3, placement, ...")
+    contact: Contact = Field(description="a [contact] table with law = 'hertz' or 'hooke/stiffness' and its constants")
+    time: Time = Field(description="a [time] table: dem_dt_s, duration_s")
+    output: Output = Field(description="an [output] table: particles_interval_s, ...")
     gravity: Optional[Gravity] = None
     walls: Walls = Walls()
     bed: Optional[Bed] = None
@@ -389,7 +390,8 @@ class Scene(_Frozen):
             if every < 1 - 1e-9 or abs(every - round(every)) > 1e-6 * every:
                 raise ValueError(
                     f"output.checkpoint_interval_s = {ck} must be a whole multiple of"
-                    f" output.particles_interval_s = {self.output.particles_interval_s} (the gas writes its fields then)"
+                    f" output.particles_interval_s = {self.output.particles_interval_s} (checkpoints fall on snapshots,"
+                    " when a coupled run's gas writes its fields)"
                 )
         if self.bed is not None and self.bed.frozen_below_m is not None and self.bed.frozen_below_m >= dom.height_y_m:
             raise ValueError(

@@ -244,8 +244,15 @@ def run_suite(cases: Sequence[Case], out_dir: Path, dem: str = "liggghts", echo=
     return results
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An option mistake as one line, like every other sandstorm error (argparse prints usage too)."""
+
+    def error(self, message: str):
+        self.exit(2, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    ap = argparse.ArgumentParser(prog="sandstorm stability", description="hard cases that must stay stable or be refused")
+    ap = OneLineParser(prog="sandstorm stability", description="hard cases that must stay stable or be refused")
     ap.add_argument("--dem", default="liggghts", choices=("liggghts", "reference"))
     ap.add_argument("--case", action="append", default=[],
                     help="case name, glob or tag (dry, coupled, refused); repeatable; default all")

@@ -219,7 +219,13 @@ def _describe(err: dict[str, Any]) -> str:
     if msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]
     if err["type"] == "missing":
-        return f"{loc}: required field is missing"
+        model = _model_at(err["loc"][:-1])
+        field = model.model_fields.get(err["loc"][-1]) if model else None
+        about = f" ({field.description})" if field is not None and field.description else ""
+        return f"{loc}: required field is missing{about}"
+    if err["type"] == "too_short":
+        least = (err.get("ctx") or {}).get("min_length", 1)
+        return f"{loc} = {_show(err.get('input'))}: give at least {least} (an empty list is not allowed)"
     if err["type"] == "extra_forbidden":
         model = _model_at(err["loc"][:-1])
         allowed = f"; allowed fields: {', '.join(model.model_fields)}" if model else ""
