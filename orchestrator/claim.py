@@ -20,6 +20,7 @@ from .runlock import RunLock
 
 
 def check_run_options(restart: bool, overwrite: bool) -> None:
+    """Refuse ``--restart`` with ``--overwrite``: the one continues a run, the other replaces it."""
     if restart and overwrite:
         raise UsageError("--restart and --overwrite exclude each other: --restart continues the run in the"
                          " directory from its checkpoint, --overwrite replaces it with a new run")
@@ -53,7 +54,7 @@ def _refusal(run_dir: Path, held: str, restartable: bool) -> str:
     if found is not None:
         _, info = found
         options += f", or --restart to continue it from its checkpoint at t = {info.time_s:g} s"
-        if "finished" in held:
+        if RunDir(run_dir).summary_json.is_file():
             options += " (raise time.duration_s first)"
     elif restartable:
         options += " (it has no checkpoint to --restart from)"
