@@ -160,13 +160,14 @@ class RunDir:
     def view(self) -> Path:
         return self.path / self.VIEW
 
-    RUN_OUTPUTS = (GAS, POST, PARTICLES_PVD, SUMMARY_JSON, TRANSPORT_CSV, PIDS_JSON, FAILURE_TXT, DEM_EXCHANGE,
-                   CHECKPOINT, CHECKPOINT_STAGING, CHECKPOINT_PREVIOUS, REPORT, VIEW)
+    RUN_OUTPUTS = (GAS, POST, PARTICLES_PVD, PARTICLES_AND_GAS_PVD, SUMMARY_JSON, TRANSPORT_CSV, PIDS_JSON,
+                   FAILURE_TXT, DEM_EXCHANGE, CHECKPOINT, CHECKPOINT_STAGING, CHECKPOINT_PREVIOUS, REPORT, VIEW)
     """What a run (and the commands on a finished run) write besides the inputs; ``--overwrite`` removes them."""
     DEM_RESTART_FILES = "dem-*.restart"
     """LIGGGHTS restart files as the DEM writes them, before they are moved into a checkpoint."""
-    RUN_OUTPUT_GLOBS = ("log.*", DEM_RESTART_FILES)
-    """The logs of every tool and segment; LIGGGHTS restart files not yet moved into a checkpoint."""
+    RUN_OUTPUT_GLOBS = ("log.*", DEM_RESTART_FILES, "profile.*.json")
+    """The logs of every tool and segment; LIGGGHTS restart files not yet moved into a checkpoint;
+    the step profiles of a coupled run's processes (orchestrator.exchange.profile)."""
 
     def previous_run(self) -> Optional[str]:
         """What earlier run this directory holds ("a finished run (...)", ...), None when it holds none:
