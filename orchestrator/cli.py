@@ -51,22 +51,26 @@ def render(
     dem_ranks: int = typer.Option(1, "--dem-ranks", help=DEM_RANKS_HELP),
     gas_ranks: int = typer.Option(1, "--gas-ranks", help=GAS_RANKS_HELP),
     slurm: bool = typer.Option(False, "--slurm", help="also write job.slurm, a SLURM batch script of the run"),
+    overwrite: bool = typer.Option(False, "--overwrite", help="replace an earlier run in OUTDIR"),
 ) -> None:
     """Write the run directory (decks, OpenFOAM case, run.json) without running."""
+    from .claim import claimed_run_dir
+    from .dem.registry import require
     from .inputs import render_run_files
-    from .rundir import RunDir, prepare_run_dir
+    from .rundir import RunDir
     from .scene import load_scene, resolve_scene_path
 
     try:
         path = resolve_scene_path(scene)
         sc = load_scene(path)
         ranks = _ranks(dem_ranks, gas_ranks)
-        files = render_run_files(sc, str(path), dem, ranks)
+        files = render_run_files(sc, str(path), require(dem), ranks)
         if slurm:
             from .cluster import SLURM_SCRIPT, slurm_script
 
             files[SLURM_SCRIPT] = slurm_script(sc, path, Path(outdir), dem, ranks)
-        RunDir(prepare_run_dir(outdir)).write(files)
+        with claimed_run_dir(outdir, overwrite=overwrite, command="sandstorm render") as run_dir:
+            RunDir(run_dir).write(files)
     except SandstormError as exc:
         _fail(exc)
     for rel in sorted(files):
@@ -79,10 +83,12 @@ def run(
     out: Optional[Path] = typer.Option(None, "--out", help="run directory (default runs/<scene name>)"),
     dem: str = typer.Option("liggghts", help="DEM solver: liggghts or reference"),
     progress: Optional[bool] = typer.Option(None, "--progress/--no-progress", help="progress bar (default: on a terminal)"),
-    restart: bool = typer.Option(False, "--restart", help="continue the coupled run in --out from its last checkpoint"
+    restart: bool = typer.Option(False, "--restart", help="continue the run in --out from its last checkpoint"
                                  " (the scene may raise time.duration_s)"),
     dem_ranks: int = typer.Option(1, "--dem-ranks", help=DEM_RANKS_HELP),
     gas_ranks: int = typer.Option(1, "--gas-ranks", help=GAS_RANKS_HELP),
+    overwrite: bool = typer.Option(False, "--overwrite", help="replace an earlier run in --out (without it, or"
+                                   " --restart, a directory holding a run is refused)"),
 ) -> None:
     """Run a scene and write log, VTK time series (.pvd) and summary.json."""
     from .run import run_scene
@@ -91,7 +97,7 @@ def run(
     stop_on_sigterm()
     try:
         summary = run_scene(scene, out, dem, show_progress=progress, restart=restart,
-                            ranks=_ranks(dem_ranks, gas_ranks))
+                            ranks=_ranks(dem_ranks, gas_ranks), overwrite=overwrite)
     except SandstormError as exc:
         _fail(exc)
     except KeyboardInterrupt:
@@ -263,12 +269,52 @@ def stability(ctx: typer.Context) -> None:
     raise typer.Exit(stability_main(list(ctx.args)))
 
 
+def usage_line(exc: Exception, argv: list[str]) -> str:
+    """A command-line mistake as one line: the command, what is wrong (with the value given, when
+    the message leaves it out), where the options are listed."""
+    ctx = getattr(exc, "ctx", None)
+    where = ctx.command_path if ctx is not None else " ".join(["sandstorm", *argv[:1]])
+    message = exc.format_message()
+    given = _given(getattr(exc, "param", None), argv)
+    if given is not None and given not in message:
+        message = f"{message.rstrip('.')} (given: {given!r})"
+    return f"error: {where}: {message} (see {where} --help)"
+
+
+def _given(param, argv: list[str]) -> Optional[str]:
+    """What the user wrote for the option ``param`` (None for arguments or when absent)."""
+    for opt in getattr(param, "opts", None) or []:
+        if not opt.startswith("-"):
+            continue
+        for i, arg in enumerate(argv):
+            if arg == opt and i + 1 < len(argv):
+                return argv[i + 1]
+            if arg.startswith(opt + "="):
+                return arg.split("=", 1)[1]
+    return None
+
+
+def _is_usage_error(exc: Exception) -> bool:
+    """Click's exceptions (typer may bundle its own click, so they are known by what they offer)."""
+    return callable(getattr(exc, "format_message", None)) and isinstance(getattr(exc, "exit_code", None), int)
+
+
 def main() -> None:
+    """The console entry point: a command-line mistake is one line, like every other error."""
+    argv = sys.argv[1:]
     try:
-        app()
-    except KeyboardInterrupt:
+        code = app(args=argv, prog_name="sandstorm", standalone_mode=False)
+    except (KeyboardInterrupt, typer.Abort):
         typer.echo(INTERRUPTED, err=True)
         sys.exit(130)
+    except Exception as exc:
+        if not _is_usage_error(exc):
+            raise
+        if type(exc).__name__ == "NoArgsIsHelpError":  # the help is printed already
+            sys.exit(exc.exit_code)
+        typer.echo(usage_line(exc, argv), err=True)
+        sys.exit(exc.exit_code)
+    sys.exit(code if isinstance(code, int) else 0)
 
 
 if __name__ == "__main__":

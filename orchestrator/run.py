@@ -1,4 +1,4 @@
-"""One DEM run from a scene file: render, execute, read, summarise."""
+"""One run from a scene file, in a claimed run directory: render, execute, read, summarise."""
 
 from __future__ import annotations
 
@@ -8,15 +8,17 @@ import sys
 from pathlib import Path
 from typing import Optional
 
-from .dem.registry import make_solver
-from .errors import PreflightError, SandstormError
+from . import checkpoint
+from .claim import check_run_options, claimed_run_dir
+from .dem.registry import make_solver, require
+from .errors import PreflightError, SandstormError, SceneError, UsageError
 from .preflight import preflight
 from .progress import RunProgress
 from .gas.clear_air import run_clear_air
 from .inputs import render_run_files, run_record
 from .output.combined import write_particles_and_gas
 from .parallel import Ranks, rank_findings
-from .rundir import RunDir, prepare_run_dir
+from .rundir import RunDir
 from .saltation import measure_saltation
 from .scene import load_scene, resolve_scene_path
 from .stats.bedwind import wind_over_bed
@@ -44,15 +46,16 @@ def air_and_sand(scene, run_dir: Path) -> dict:
     return out
 
 
-def _run_gas_only(scene, path: Path, out_dir: Optional[Path]) -> dict:
+def _run_gas_only(scene, path: Path, out_dir: Optional[Path], overwrite: bool) -> dict:
     """A scene with [gas] and no [coupling]: sandFoam alone (orchestrator.gas.clear_air)."""
-    run_dir = prepare_run_dir(Path(out_dir or default_run_dir(scene.name)))
-    rd = RunDir(run_dir)
-    rd.write({RunDir.RUN_JSON: json.dumps(run_record(scene, str(path), "none (gas only)"), indent=2) + "\n"})
-    summary = run_clear_air(scene, run_dir)
-    (rd.gas / "gas.foam").touch()
-    summary["run_dir"] = str(run_dir)
-    write_summary(run_dir, summary)
+    with claimed_run_dir(Path(out_dir or default_run_dir(scene.name)), overwrite=overwrite,
+                         restartable=False) as run_dir:
+        rd = RunDir(run_dir)
+        rd.write({RunDir.RUN_JSON: json.dumps(run_record(scene, str(path), "none (gas only)"), indent=2) + "\n"})
+        summary = run_clear_air(scene, run_dir)
+        (rd.gas / "gas.foam").touch()
+        summary["run_dir"] = str(run_dir)
+        write_summary(run_dir, summary)
     return summary
 
 
@@ -73,9 +76,12 @@ def run_scene(
     show_progress: Optional[bool] = None,
     restart: bool = False,
     ranks: Optional[Ranks] = None,
+    overwrite: bool = False,
 ) -> dict:
     """Run a scene with the chosen DEM solver (coupled to the gas when it has one) on ``ranks``;
-    returns the summary. ``restart`` continues a coupled run in ``out_dir`` from its last checkpoint."""
+    returns the summary. ``restart`` continues the run in ``out_dir`` from its last checkpoint;
+    ``overwrite`` replaces an earlier run there (without either, one is refused)."""
+    check_run_options(restart, overwrite)
     path = resolve_scene_path(scene_path)
     scene = load_scene(path)
     ranks = ranks or Ranks()
@@ -84,23 +90,31 @@ def run_scene(
                 [f for f in rank_findings(scene, ranks) if f.code == "gas-ranks"])
     if gas_only:
         if scene.gas.time_step_s is None:
-            raise SandstormError(
-                f"{path}: scene has [gas] but no [coupling]: add [coupling] (fluid_dt_s, drag_law ...)"
-                " to run particles in the gas, give gas.time_step_s for the gas alone, or remove [gas]"
-                " for a dry DEM run"
-            )
+            raise SceneError(path, [
+                "gas.time_step_s: required field is missing (a scene with [gas] and no [coupling] runs the"
+                " gas alone); or add [coupling] (fluid_dt_s, drag_law ...) to run particles in the gas, or"
+                " remove [gas] for a dry DEM run"])
+        if restart:
+            raise UsageError(f"{path}: --restart continues DEM runs; a gas-only run (no [coupling]) has no"
+                             " checkpoint: run it again with --overwrite")
         _refuse_errors(path, findings)
-        return _run_gas_only(scene, path, out_dir)
+        return _run_gas_only(scene, path, out_dir, overwrite)
+    require(dem)
     findings = preflight(scene) + findings
     _refuse_errors(path, findings)
-    for f in findings:
-        print(f"{path}: {f.line()}", file=sys.stderr)
-    if restart and scene.coupling is None:
-        raise SandstormError(f"{path}: --restart continues coupled runs; this scene has no [coupling]")
+    solver = make_solver(dem, scene, ranks=ranks.dem)
     target_dir = Path(out_dir or default_run_dir(scene.name))
-    if restart and not target_dir.is_dir():
-        raise SandstormError(f"--restart: run directory {target_dir} does not exist")
-    run_dir = prepare_run_dir(target_dir)
+    with claimed_run_dir(target_dir, restart=restart, overwrite=overwrite) as run_dir:
+        for f in findings:
+            print(f"{path}: {f.line()}", file=sys.stderr)
+        return _run_in(scene, path, run_dir, dem, solver, show_progress, restart, ranks)
+
+
+def _run_in(scene, path: Path, run_dir: Path, dem: str, solver, show_progress: Optional[bool],
+            restart: bool, ranks: Ranks) -> dict:
+    """The run itself, in a claimed run directory."""
+    if restart:
+        checkpoint.for_restart(run_dir, scene, dem)  # a refused restart changes nothing
     for name in STALE_OUTPUTS:
         if restart and name == RunDir.POST:
             continue  # the snapshots up to the checkpoint are part of the continued run
@@ -109,7 +123,6 @@ def run_scene(
             shutil.rmtree(target)
         elif target.exists():
             target.unlink()
-    solver = make_solver(dem, scene, ranks=ranks.dem)
     rd = RunDir(run_dir)
     rd.write(render_run_files(scene, str(path), dem, ranks))
     rd.post.mkdir(exist_ok=True)
@@ -128,8 +141,9 @@ def run_scene(
         (rd.gas / "gas.foam").touch()  # ParaView's handle on the OpenFOAM case
         GasSolver(scene).export_vtk(run_dir)
     else:
+        restore = checkpoint.prepare_restart(run_dir, scene, dem)[0] if restart else None
         with RunProgress(f"{scene.name} ({dem})", scene.time.dem_dt_s, enabled=show_progress) as progress:
-            wall = solver.execute(run_dir, progress=progress)
+            wall = solver.execute(run_dir, progress=progress, restore=restore)
     result = solver.read_results(run_dir)
     if result.particle_count_end != result.particle_count_start:
         raise SandstormError(

@@ -21,7 +21,7 @@ solver to stop (each keeps what it wrote: VTK snapshots, the last OpenFOAM time)
 what does not stop within ``STOP_GRACE_S`` and re-raises. While the run is live,
 ``pids.json`` in the run directory names the coupler, sandFoam and DEM process ids.
 
-Checkpoints (``orchestrator.coupling.checkpoint``) are written every
+Checkpoints (``orchestrator.checkpoint``) are written every
 ``output.checkpoint_interval_s`` and after the last step; ``restart=True`` continues the
 run from the last complete one (the reference DEM then repeats the uninterrupted run bit
 for bit).
@@ -45,6 +45,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from .. import checkpoint
 from ..dem.base import DemPeer
 from ..dem.registry import make_peer
 from ..errors import SandstormError, SolverFailed
@@ -54,7 +55,6 @@ from ..output.incomplete import aside_note, set_aside_incomplete
 from ..rundir import RunDir, write_atomic
 from ..scene import Scene
 from ..watchdog import Watchdog, WatchdogReport
-from . import checkpoint
 from .momentum import lag_carry, momentum_imbalance, particle_force, prepare_exchange
 
 STOP_GRACE_S = 5.0
@@ -205,9 +205,7 @@ def run_coupled(
     restore = None
     place = place_for(run_dir)
     if restart:
-        restore, info = checkpoint.for_restart(run_dir, scene, dem)
-        checkpoint.prune_after(run_dir, info, GasSolver.case_dir(run_dir))
-        checkpoint.set_aside_logs(run_dir, info.step)
+        restore, info = checkpoint.prepare_restart(run_dir, scene, dem, GasSolver.case_dir(run_dir))
         state = CouplerState.load(restore, info.step)
         if gas is None:
             gas = GasSolver(scene, options=case_options(scene, start_time=info.gas_time), exchange_dir=place.gas)
@@ -379,16 +377,18 @@ class CouplerLoop:
             self.progress(n * k, self.cadence.last * k)
 
     def write_checkpoint(self, n: int) -> None:
-        """Build the checkpoint of fluid step n in staging and commit it (see coupling.checkpoint)."""
+        """Build the checkpoint of fluid step n in staging and commit it (see orchestrator.checkpoint)."""
         t_n = n * self.dt_f
-        staging = checkpoint.begin(self.run_dir)
-        self.peer.save_checkpoint(n, staging)
-        self.state.save(staging)
         info = checkpoint.CheckpointInfo(
             step=n, time_s=t_n, dem_step=n * self.cadence.dem_steps, dem=self.dem,
             gas_time=checkpoint.gas_time_name(self.gas.case, t_n), scene=checkpoint.comparable(self.scene),
         )
-        checkpoint.commit(self.run_dir, info)
+
+        def fill(staging: Path) -> None:
+            self.peer.save_checkpoint(n, staging)
+            self.state.save(staging)
+
+        checkpoint.save(self.run_dir, info, fill)
 
     def fail(self, exc: BaseException) -> None:
         """A failure, a dead solver or Ctrl-C: keep what was written readable and stop the

@@ -34,8 +34,9 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..errors import SandstormError
+from ..errors import RunDirBusy, SandstormError
 from ..preflight import preflight
+from ..runlock import RunLock
 from ..scene import Scene, scene_from_dict
 from ..watchdog import Watchdog, elastic_energy_j, max_overlap_fraction
 from .cases import CASES, Case, case_by_name
@@ -243,8 +244,15 @@ def run_suite(cases: Sequence[Case], out_dir: Path, dem: str = "liggghts", echo=
     return results
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An option mistake as one line, like every other sandstorm error (argparse prints usage too)."""
+
+    def error(self, message: str):
+        self.exit(2, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    ap = argparse.ArgumentParser(prog="sandstorm stability", description="hard cases that must stay stable or be refused")
+    ap = OneLineParser(prog="sandstorm stability", description="hard cases that must stay stable or be refused")
     ap.add_argument("--dem", default="liggghts", choices=("liggghts", "reference"))
     ap.add_argument("--case", action="append", default=[],
                     help="case name, glob or tag (dry, coupled, refused); repeatable; default all")
@@ -262,7 +270,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f"error: {exc.args[0]}", file=sys.stderr)
         return 2
     t0 = time.perf_counter()
-    results = run_suite(cases, args.out, args.dem)
+    args.out.mkdir(parents=True, exist_ok=True)
+    try:
+        with RunLock(args.out, "sandstorm stability"):
+            results = run_suite(cases, args.out, args.dem)
+    except RunDirBusy as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
     print()
     print(format_table(results))
     bad = [r for r in results if not r.ok]
