@@ -251,14 +251,44 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
 
 
+def faults_main(args: argparse.Namespace, argv: list[str]) -> int:
+    """``--faults``: the campaign; 0 when every trial passed every check."""
+    from .faults import run_campaign
+
+    if args.n < 1:
+        print(f"error: sandstorm stability: --n must be at least 1 (given: {args.n})", file=sys.stderr)
+        return 2
+    out = args.out or Path("runs") / "faults"
+    try:
+        outcomes = run_campaign(args.n, args.seed, out, args.scene, args.report or out,
+                                ["sandstorm", "stability", *argv])
+    except (SandstormError, PermissionError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return getattr(exc, "exit_code", 2)
+    bad = [o for o in outcomes if not o.ok()]
+    print(f"{len(outcomes) - len(bad)} of {len(outcomes)} trials passed every check; {args.report or out}/faults.md")
+    return 1 if bad else 0
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     ap = OneLineParser(prog="sandstorm stability", description="hard cases that must stay stable or be refused")
     ap.add_argument("--dem", default="liggghts", choices=("liggghts", "reference"))
     ap.add_argument("--case", action="append", default=[],
                     help="case name, glob or tag (dry, coupled, refused); repeatable; default all")
-    ap.add_argument("--out", type=Path, default=Path("runs") / "stability", help="directory for the case runs")
+    ap.add_argument("--out", type=Path, default=None, help="directory for the case runs (default runs/stability;"
+                    " with --faults runs/faults)")
     ap.add_argument("--list", action="store_true", help="list the cases and exit")
+    faults = ap.add_argument_group("the fault campaign (orchestrator.stability.faults)")
+    faults.add_argument("--faults", action="store_true", help="run the fault campaign instead of the hard cases")
+    faults.add_argument("--n", type=int, default=20, help="number of trials (default 20)")
+    faults.add_argument("--seed", type=int, default=17, help="seed of the trials' faults and times")
+    faults.add_argument("--scene", type=Path, default=Path("cases") / "faults", help="the scene of every trial")
+    faults.add_argument("--report", type=Path, default=None,
+                        help="where faults.md, .csv and .png go (default: the --out directory)")
     args = ap.parse_args(list(argv) if argv is not None else None)
+    if args.faults:
+        return faults_main(args, list(argv) if argv is not None else sys.argv[1:])
+    args.out = args.out or Path("runs") / "stability"
     if args.list:
         for c in CASES:
             want = f"refused [{c.refused_code}]" if c.expect == "refused" else "stable"
