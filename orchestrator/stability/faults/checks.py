@@ -68,7 +68,8 @@ def _read_vtk(path: Path) -> None:
 
 def stop_problems(kind: str, rc: Optional[int], stderr: str, run_dir: Path) -> list[str]:
     """Why the stop was not clear: no exit in time, a traceback, no error line, no failure.txt.
-    A SIGKILLed coupler says nothing by nature: its exit status (-9) is all it can leave."""
+    A SIGKILLed coupler says nothing by nature: its exit status (-9) is all it can leave; a full
+    disk has no room for failure.txt: its error line must say so instead."""
     if rc is None:
         return ["did not exit in time"]
     if kind == "kill-coupler":
@@ -80,6 +81,10 @@ def stop_problems(kind: str, rc: Optional[int], stderr: str, run_dir: Path) -> l
         out.append("a traceback")
     if not any(line.startswith(("error:", "interrupted:")) for line in stderr.splitlines()):
         out.append("no error line")
+    if kind == "disk-full":
+        if "No space left" not in stderr:
+            out.append("the error does not name the full disk")
+        return out
     failure = RunDir(run_dir).failure_txt
     if not failure.is_file() or not failure.read_text(errors="replace").startswith("stopped at fluid step"):
         out.append("no failure.txt")

@@ -67,6 +67,14 @@ def wait_live(run: Started) -> Optional[dict]:
     raise TimeoutError(f"{run.run_dir}: no pids.json within {LIVE_WITHIN_S:g} s")
 
 
+def wait_gone(path: Path, within_s: float) -> float:
+    """The clock (time.monotonic) when ``path`` no longer exists."""
+    deadline = time.monotonic() + within_s
+    while path.exists() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return time.monotonic()
+
+
 def send(kind: str, pids: dict) -> bool:
     """Signal the process the fault names; False if it had already exited."""
     who, sig = SIGNALS[kind]

@@ -24,7 +24,7 @@ class Reference:
     dem: str
     run_dir: Path
     live_s: float
-    """wall time from pids.json (both solvers up) to the run's exit"""
+    """wall time while pids.json is there: from both solvers up to the end of the coupled loop"""
     bytes_live: int
     """bytes in the run directory when it went live"""
     bytes_end: int
@@ -74,12 +74,12 @@ def run_reference(scene: Path, where: Path, dem: str) -> Reference:
     run = inject.start(scene, run_dir, dem, where / f"reference-{dem}.log", "--overwrite")
     pids = inject.wait_live(run)
     t_live, b_live = time.monotonic(), inject.disk_bytes(run_dir)
+    live_s = inject.wait_gone(RunDir(run_dir).pids_json, RUN_WITHIN_S) - t_live
     rc, err = inject.wait_exit(run, RUN_WITHIN_S)
     if pids is None or rc != 0:
         raise RuntimeError(f"the reference run ({dem}) failed (exit code {rc}):\n{err[-2000:]}")
     summary = json.loads(RunDir(run_dir).summary_json.read_text())
-    return Reference(dem, run_dir, time.monotonic() - t_live, b_live, inject.disk_bytes(run_dir),
-                     summary["particles_end"])
+    return Reference(dem, run_dir, live_s, b_live, inject.disk_bytes(run_dir), summary["particles_end"])
 
 
 def run_trial(trial: Trial, scene: Path, where: Path, ref: Reference, diameter_m: float,
