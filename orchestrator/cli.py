@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import signal
 import sys
 from pathlib import Path
@@ -15,6 +16,8 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__,
                   pretty_exceptions_enable=False)
 
 
+WRITE_FAILED = 7
+"""exit code of a run stopped by a full disk (ENOSPC) or quota"""
 INTERRUPTED = "interrupted: solver processes stopped, outputs written so far kept"
 
 
@@ -100,6 +103,12 @@ def run(
                             ranks=_ranks(dem_ranks, gas_ranks), overwrite=overwrite)
     except SandstormError as exc:
         _fail(exc)
+    except OSError as exc:
+        if exc.errno not in (errno.ENOSPC, errno.EDQUOT):
+            raise
+        typer.echo(f"error: cannot write the run's outputs: {exc}; free space and continue it with --restart",
+                   err=True)
+        raise typer.Exit(WRITE_FAILED)
     except KeyboardInterrupt:
         typer.echo(INTERRUPTED, err=True)
         raise typer.Exit(130)

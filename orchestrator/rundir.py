@@ -38,9 +38,13 @@ def write_atomic(path: Path, text: str | bytes) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     mode = "wb" if isinstance(text, bytes) else "w"
-    with open(tmp, mode) as fh:
-        fh.write(text)
-    os.replace(tmp, path)
+    try:
+        with open(tmp, mode) as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)  # a full disk or a signal leaves no temporary file behind
+        raise
 
 
 def write_files(files: Mapping[str, str], out_dir: Path) -> None:

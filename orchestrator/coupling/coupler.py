@@ -394,7 +394,10 @@ class CouplerLoop:
         """A failure, a dead solver or Ctrl-C: keep what was written readable and stop the
         other solver cleanly (its stop request, then a kill after a short grace)."""
         n, t = self.n, self.n * self.dt_f
-        _write_transport(self.run_dir, self.state.transport())
+        try:
+            _write_transport(self.run_dir, self.state.transport())
+        except OSError:
+            pass  # a full disk: stopping the solvers and setting aside their snapshots come first
         _write_failure(self.run_dir, exc, n, t)
         _stop_quietly(self.peer, self.gas)
         note = aside_note(set_aside_incomplete(self.run_dir))
