@@ -102,7 +102,9 @@ static void writeProfile
     const sandExchange::Doorbell& inbox
 )
 {
+    // written whole or not at all: a full disk leaves no file rather than an empty one
     const std::string tmp = path + ".tmp";
+    bool written = false;
     {
         std::ofstream os(tmp.c_str());
         os.precision(9);
@@ -135,8 +137,14 @@ static void writeProfile
                 << ", \"latency_max_s\": " << inbox.latencyMax();
         }
         os  << "}}\n";
+        os.flush();
+        written = bool(os);
     }
-    std::rename(tmp.c_str(), path.c_str());
+    if (!written || std::rename(tmp.c_str(), path.c_str()) != 0)
+    {
+        std::remove(tmp.c_str());
+        Info<< "sandFoam: could not write " << path << " (disk full?)" << endl;
+    }
 }
 
 

@@ -131,8 +131,13 @@ def finished_problems(run_dir: Path, ref_dir: Path, count: int) -> list[str]:
             out.append(f"{name} lists {pvd_count(run_dir / name)} data sets, the reference"
                        f" {pvd_count(ref_dir / name)}")
     for step, path in particle_files(run_dir):
-        if read_particles(path, step).count != count:
-            out.append(f"snapshot {step} has {read_particles(path, step).count} particles")
+        try:
+            n = read_particles(path, step).count
+        except ResultReadError as exc:
+            out.append(f"snapshot {step} unreadable: {exc}")
+            continue
+        if n != count:
+            out.append(f"snapshot {step} has {n} particles")
     return out
 
 
