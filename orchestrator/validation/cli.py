@@ -98,22 +98,27 @@ def target_lines(sweeps: Sequence[Sweep], sand: Sand) -> list[str]:
     slab = [sw for sw in sweeps if sw.dimension == "3d"]
     flat = [sw for sw in sweeps if sw.dimension == "2d"]
     for sw in slab:
-        factors = []
+        factors, missing = [], []
         for p in sw.points:
             if lo_u - 1e-9 <= p.u_star_m_s <= hi_u + 1e-9:
+                if not p.flux_kg_m_s.ok:
+                    missing.append(p.u_star_m_s)
+                    continue
                 lo, hi = band([p.u_star_m_s], sand)
                 factors.append((p.u_star_m_s, band_factor(p.flux_kg_m_s.value, float(lo[0]), float(hi[0]))))
         worst = max((f for _, f in factors), default=math.nan)
-        verdict = "met" if factors and worst <= FACTOR_TARGET else "MISSED"
+        verdict = "MISSED" if not (factors and worst <= FACTOR_TARGET) else ("met where run" if missing else "met")
+        parts = [f"{u:g}: x{f:.2g}" for u, f in factors] + [f"{u:g}: not run" for u in missing]
         out.append(f"- 3D slab Q within a factor {FACTOR_TARGET:g} of the {' / '.join(BAND_LAWS)} band for u* ="
-                   f" {lo_u:g}-{hi_u:g} m/s: {verdict} (" + ", ".join(f"{u:g}: x{f:.2g}" for u, f in factors) + ")")
+                   f" {lo_u:g}-{hi_u:g} m/s: {verdict} (" + ", ".join(parts) + ")")
     if not slab:
         out.append("- 3D slab Q within a factor 2 of the band: no 3D sweep given")
     for s2 in flat:
         for s3 in slab:
-            common = {p.u_star_m_s: p for p in s3.points if p.flux_kg_m_s.ok and p.flux_kg_m_s.value > 0}
+            # only where grains move in both: the ratio of two beds at rest is a ratio of noise
+            common = {p.u_star_m_s: p for p in s3.points if p.flux_kg_m_s.ok and p.flux_kg_m_s.value > 0 and p.moving}
             ratios = [(p.u_star_m_s, p.flux_kg_m_s.value / common[p.u_star_m_s].flux_kg_m_s.value)
-                      for p in s2.points if p.u_star_m_s in common and p.flux_kg_m_s.ok]
+                      for p in s2.points if p.u_star_m_s in common and p.flux_kg_m_s.ok and p.moving]
             if ratios:
                 out.append(f"- 2D excess over the 3D slab ({s2.name} / {s3.name}): "
                            + ", ".join(f"u* {u:g}: x{r:.2g}" for u, r in ratios)
