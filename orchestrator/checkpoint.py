@@ -160,9 +160,12 @@ def for_restart(run_dir: Path, scene: Scene, dem: str) -> tuple[Path, Checkpoint
         shown = "; ".join(changed[:4]) + ("; ..." if len(changed) > 4 else "")
         raise RestartError(f"{directory}: the scene differs from the checkpointed run ({shown}); only"
                            " time.duration_s and output.checkpoint_interval_s may change on a restart")
-    if scene.time.steps <= info.dem_step:
+    finished = RunDir(run_dir).summary_json.is_file()
+    if scene.time.steps < info.dem_step or (scene.time.steps == info.dem_step and finished):
         raise RestartError(f"{directory}: the checkpoint is at t = {info.time_s:g} s (DEM step {info.dem_step});"
                            f" time.duration_s = {scene.time.duration_s} ends no later: raise it to continue")
+    # at the last step of a run stopped before its summary (e.g. while the gas was exported):
+    # the restart runs no step and finishes the outputs
     return directory, info
 
 

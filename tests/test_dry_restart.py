@@ -227,3 +227,16 @@ def test_liggghts_run_segments_count_checkpoints_from_step_zero():
     assert run_segments(scene_from_dict(scene_data()), first_step=25000) == [(30000, 0), (40000, every)]
     assert run_segments(scene_from_dict(scene_data(checkpoint_s=None))) == [(40000, 0)]
     assert run_segments(scene_from_dict(scene_data(duration_s=0.035)), first_step=31000) == [(35000, 0)]
+
+
+def test_a_run_stopped_after_its_last_checkpoint_is_finished_by_a_restart(tmp_path):
+    """Stopped after the last checkpoint but before its summary (e.g. while the outputs were being
+    written): --restart runs no step and writes what the run lacked, the same as the straight run."""
+    run_dir = tmp_path / "run"
+    path = write_scene(tmp_path / "a.toml", duration_s=0.01)
+    straight = run_scene(path, run_dir, "reference", show_progress=False)
+    RunDir(run_dir).summary_json.unlink()
+    finished = run_scene(path, run_dir, "reference", show_progress=False, restart=True)
+    for key in ("particles_end", "final_kinetic_energy_j", "final_max_speed_m_s"):
+        assert finished[key] == straight[key], key
+    assert RunDir(run_dir).summary_json.is_file()

@@ -256,7 +256,7 @@ class CouplerLoop:
         self.cadence, self.state = cadence, state
         self.progress, self.live = progress, live
         self.watch = Watchdog(scene, run_dir, mesh=mesh, gas_log=gas.log_file)
-        self.timing = CouplingTiming()
+        self.timing = CouplingTiming(fluid_steps=state.step)
         self.dt_f = scene.coupling.fluid_dt_s
         self.two_d = scene.domain.dimension == "2d"
         self.n = state.step

@@ -113,8 +113,16 @@ def test_restart_refuses_a_changed_scene_or_solver(reference_runs):
         checkpoint.for_restart(broken, scene_from_dict(data), "reference")
     with pytest.raises(RestartError, match="restart with --dem reference"):
         checkpoint.for_restart(broken, scene(0.02), "liggghts")
-    with pytest.raises(RestartError, match="raise it to continue"):
-        checkpoint.for_restart(broken, scene(END_S), "reference")
+    # a finished run (its summary written) is not continued without more time; one stopped after
+    # its last checkpoint but before its summary would be finished by the restart
+    summary = RunDir(broken).summary_json
+    summary.write_text("{}\n")
+    try:
+        with pytest.raises(RestartError, match="raise it to continue"):
+            checkpoint.for_restart(broken, scene(END_S), "reference")
+    finally:
+        summary.unlink()
+    assert checkpoint.for_restart(broken, scene(END_S), "reference")[1].step == round(END_S / 2e-5)
 
 
 def test_restart_without_checkpoint_is_refused(tmp_path):
