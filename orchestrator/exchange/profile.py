@@ -57,8 +57,12 @@ class StepProfile:
         """``profile.<process>.json`` in ``run_dir``, written atomically."""
         path = Path(run_dir) / PROFILE_FILE.format(process=self.process)
         tmp = path.with_name("." + path.name + ".tmp")
-        tmp.write_text(json.dumps(self.as_dict(), indent=1) + "\n")
-        tmp.replace(path)
+        try:
+            tmp.write_text(json.dumps(self.as_dict(), indent=1) + "\n")
+            tmp.replace(path)
+        except OSError:
+            tmp.unlink(missing_ok=True)  # a full disk leaves no half-written profile behind
+            raise
         return path
 
 
