@@ -39,6 +39,7 @@ from typing import Optional
 
 import numpy as np
 
+from .coupling.census import ParticleCensus, bounded_axes
 from .errors import SolverFailed
 from .limits import DT_ERROR_FRACTION, LOG_LAW_SPEED_FACTOR, Finding
 from .scene import Scene
@@ -227,12 +228,7 @@ class Watchdog:
         self.gas_log = Path(gas_log) if gas_log is not None else None
         self._log_offset = 0
         self._log_partial = b""
-        dom = scene.domain
-        self._bounded_axes = [(1, 0.0, dom.height_y_m)]
-        if not dom.periodic_x:
-            self._bounded_axes.append((0, 0.0, dom.length_x_m))
-        if dom.dimension == "3d" and dom.z_boundary == "walls":
-            self._bounded_axes.append((2, 0.0, scene.depth_m))
+        self._bounded_axes = bounded_axes(scene)
 
     # -------------------------------------------------------------- helpers
     def _where(self, step: int, time_s: float) -> str:
@@ -253,40 +249,47 @@ class Watchdog:
                         log_file: Optional[Path] = None) -> None:
         """Finite state, particle count, box, speed bound. ``ids`` may be None (1..N)."""
         x = np.asarray(x, float)
-        v = np.asarray(v, float)
-        where = self._where(step, time_s)
         ids = np.arange(1, x.shape[0] + 1) if ids is None else np.asarray(ids)
+        census = ParticleCensus.of(ids, x, v, self._bounded_axes, self.speed_bound)
+        self.check_census(step, time_s, census, solver=solver, log_file=log_file)
+
+    def check_census(self, step: int, time_s: float, census: ParticleCensus, *, solver: str = "DEM",
+                     log_file: Optional[Path] = None) -> None:
+        """The checks of :meth:`check_particles` on a census taken where the particles are
+        (``orchestrator.coupling.census``, with this watchdog's speed bound)."""
+        c = census
+        where = self._where(step, time_s)
         self.report.checks += 1
-        if x.shape[0] != self.n0:
-            lost = self.n0 - x.shape[0]
-            raise self._fail(solver, f"{where}: particles lost: {self.n0} at start, {x.shape[0]} now"
+        if c.bad_force_id:
+            value = [c.bad_force_x, c.bad_force_y, c.bad_force_z]
+            raise self._fail("coupler", f"{where}: the drag force on particle {c.bad_force_id} is not finite"
+                             f" ({value}); the gas velocity or the void fraction at it is not finite")
+        if c.count != self.n0:
+            lost = self.n0 - c.count
+            raise self._fail(solver, f"{where}: particles lost: {self.n0} at start, {c.count} now"
                              f" ({lost} {'lost' if lost > 0 else 'created'}); a particle left the box or the"
                              " contacts blew up (time step too long?)", log_file)
-        for arr, what in ((x, "position"), (v, "velocity")):
-            bad = ~np.isfinite(arr).all(axis=1)
-            if bad.any():
-                k = int(np.flatnonzero(bad)[0])
-                raise self._fail(solver, f"{where}: particle {int(ids[k])} has a non-finite {what} {arr[k].tolist()}"
-                                 f" ({int(bad.sum())} particles affected); the contacts or the drag blew up"
-                                 " (time step too long for the contact law or the drag response?)", log_file)
-        for axis, lo, hi in self._bounded_axes:
-            out = (x[:, axis] < lo) | (x[:, axis] > hi)
-            if out.any():
-                k = int(np.flatnonzero(out)[0])
-                raise self._fail(solver, f"{where}: particle {int(ids[k])} was lost: {'xyz'[axis]} ="
-                                 f" {x[k, axis]:.6g} m is outside the box [{lo:g}, {hi:g}]"
-                                 f" ({int(out.sum())} outside); it escaped through a wall (too fast for the"
-                                 " contact stiffness, or no wall there)", log_file)
-        if x.shape[0]:
-            speed = np.sqrt(np.einsum("ij,ij->i", v, v))
-            k = int(np.argmax(speed))
-            if speed[k] > self.report.max_speed_m_s:
-                self.report.max_speed_m_s = float(speed[k])
-                self.report.max_speed_particle = int(ids[k])
-            if speed[k] > self.speed_bound:
-                raise self._fail(solver, f"{where}: particle {int(ids[k])} moves at {speed[k]:.4g} m/s, above the"
-                                 f" bound {self.speed_bound:.4g} m/s ({SPEED_FACTOR:g} x the largest speed the"
-                                 f" scene can reach); {int((speed > self.speed_bound).sum())} particles above it;"
+        for what in ("position", "velocity"):
+            pid = getattr(c, f"bad_{what}_id")
+            if pid:
+                value = [getattr(c, f"bad_{what}_{a}") for a in "xyz"]
+                raise self._fail(solver, f"{where}: particle {pid} has a non-finite {what} {value}"
+                                 f" ({getattr(c, f'bad_{what}_count')} particles affected); the contacts or the drag"
+                                 " blew up (time step too long for the contact law or the drag response?)", log_file)
+        if c.outside_id:
+            lo, hi = next((lo, hi) for axis, lo, hi in self._bounded_axes if axis == c.outside_axis)
+            raise self._fail(solver, f"{where}: particle {c.outside_id} was lost: {'xyz'[c.outside_axis]} ="
+                             f" {c.outside_value_m:.6g} m is outside the box [{lo:g}, {hi:g}]"
+                             f" ({c.outside} outside); it escaped through a wall (too fast for the"
+                             " contact stiffness, or no wall there)", log_file)
+        if c.fastest_id:
+            if c.max_speed_m_s > self.report.max_speed_m_s:
+                self.report.max_speed_m_s = c.max_speed_m_s
+                self.report.max_speed_particle = c.fastest_id
+            if c.max_speed_m_s > self.speed_bound:
+                raise self._fail(solver, f"{where}: particle {c.fastest_id} moves at {c.max_speed_m_s:.4g} m/s,"
+                                 f" above the bound {self.speed_bound:.4g} m/s ({SPEED_FACTOR:g} x the largest speed"
+                                 f" the scene can reach); {c.above_bound} particles above it;"
                                  " likely an unresolved contact (dem_dt_s too long for the stiffness) or a"
                                  " diverging gas", log_file)
 

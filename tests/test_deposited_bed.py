@@ -196,7 +196,9 @@ def _feed(scene, shared: bool):
     feed = prepare_exchange(s, mesh, vols, x, v, u)
     u_new = u * 0.97
     force = particle_force(feed, u_new)
-    return s, mesh, feed, force, momentum_imbalance(feed, force, u_new, s.gas.density_kg_m3, vols)
+    force_cells = feed.to_cells(force, mesh.n_cells)
+    return s, mesh, feed, force, momentum_imbalance(feed.ksl, feed.source, force_cells, float(np.abs(force).sum()),
+                                                    u_new, s.gas.density_kg_m3, vols)
 
 
 def test_shared_drag_balances_momentum_and_smooths_the_sink():

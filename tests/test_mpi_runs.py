@@ -129,3 +129,51 @@ def test_gas_ranks_are_refused(tmp_path):
     path = _scene_file(tmp_path, quick_coupled())
     with pytest.raises(PreflightError, match=r"--gas-ranks = 2: sandFoam runs on one rank .*allowed: 1"):
         run_scene(path, tmp_path / "run", show_progress=False, ranks=Ranks(dem=1, gas=2))
+
+
+def _answers(scene, run_dir, ranks: int, u: np.ndarray, steps: int):
+    """The LIGGGHTS worker's answers to a fixed gas velocity: at the start and after each step."""
+    from orchestrator.dem.liggghts.peer import LiggghtsPeer
+
+    run_dir.mkdir()
+    peer = LiggghtsPeer(scene, run_dir, exchange_dir=run_dir / "exchange-dem", ranks=ranks)
+    peer.write_input()
+    try:
+        out = [peer.start(u, speed_bound_m_s=1e3, last_step=steps, checkpoint_every=-1)]
+        for n in range(1, steps + 1):
+            peer.post(n, u)
+            out.append(peer.reply(n))
+    finally:
+        peer.stop(timeout_s=10)
+    return out
+
+
+def test_particle_side_on_two_ranks_matches_one_rank(tmp_path, mpirun, liggghts_binary):
+    """Each rank computes the void fraction and the drag of its own grains; the per-cell sums
+    reduced over 2 ranks equal one rank's to round-off (the order of the sums differs: not
+    bitwise), in a state before the first DEM step and over 3 steps after it."""
+    from orchestrator.gas.mesh import block_mesh
+    from orchestrator.scene import scene_from_dict
+
+    scene = scene_from_dict(quick_coupled())
+    mesh = block_mesh(scene)
+    y = mesh.centres()[:, 1]
+    u = np.zeros((mesh.n_cells, 3))
+    u[:, 0] = 6.0 * np.clip(y - 0.003, 0.0, None) / scene.domain.height_y_m + 0.2
+    u[:, 1] = 0.05 * np.sin(40.0 * y)
+    one = _answers(scene, tmp_path / "one", 1, u, 3)
+    two = _answers(scene, tmp_path / "two", 2, u, 3)
+    assert (tmp_path / "two" / "log.liggghts").read_text().count("2 by 1 by 1 MPI processor grid") == 1
+    for a, b in zip(one, two):
+        assert a.step == b.step and a.census.count == b.census.count == scene.particles.count
+        for name in ("solid_volume", "ksl", "source"):
+            x1, x2 = getattr(a.feed, name), getattr(b.feed, name)
+            assert np.abs(x1).max() > 0
+            np.testing.assert_allclose(x2, x1, rtol=1e-12, atol=1e-12 * np.abs(x1).max(), err_msg=name)
+        np.testing.assert_array_equal(a.feed.alpha > a.feed.alpha.min(), b.feed.alpha > b.feed.alpha.min())
+        np.testing.assert_allclose(b.force_cells, a.force_cells, rtol=1e-12,
+                                   atol=1e-12 * max(np.abs(a.force_cells).max(), 1e-300))
+        assert b.census.abs_force_sum_n == pytest.approx(a.census.abs_force_sum_n, rel=1e-12)
+        assert b.census.sum_vx_m_s == pytest.approx(a.census.sum_vx_m_s, rel=1e-9, abs=1e-12)
+        assert b.census.fastest_id == a.census.fastest_id
+    assert np.abs(one[1].force_cells).max() > 0  # the grains did feel the drag

@@ -2,19 +2,23 @@
 
 Per fluid step n (dt_f = dem_steps_per_fluid_step x dt_DEM):
 
-1. from the particle state after step n-1: void fraction per cell, gas velocity at the
-   particles (U of step n-1), drag coefficients, the gas's implicit sink and source;
-2. the gas solver advances one step with them (sandFoam through its exchange files);
-3. the particle drag force from the new gas velocity (equal and opposite to what the
-   gas received, checked every step) goes to the DEM, which advances its DEM steps.
+1. the particle side's feed, prepared from the particle state after step n-1 and the gas
+   velocity of step n-1 (void fraction per cell, the gas's implicit sink and source);
+2. the gas solver advances one step with it (sandFoam through its exchange files);
+3. the new gas velocity goes to the particle side, which gives the particles their drag
+   (equal and opposite to what the gas received, checked every step), advances the DEM and
+   answers with the next feed, the drag it gave per cell and a census of the particles.
 
-Both codes therefore see the same exchange whichever DEM is used. The live sand
+The per-particle work of 1 and 3 runs where the particles are
+(``orchestrator.coupling.particle_side``): in the LIGGGHTS worker, on each of its ranks, or
+here for a DEM that hands its particles over (``orchestrator.coupling.local``). Both codes
+therefore see the same exchange whichever DEM is used, and the coupler deals in cells only. The live sand
 transport rate Q(t) = sum m_p u_p,x / (L_x depth) is shown in the progress line and
 written to ``transport.csv`` (rewritten, atomically, at every particle output).
 
-The watchdog (``orchestrator.watchdog``) checks every exchanged state: particle states
-(finite, count, box, speed bound), void fraction (bounded cells counted), drag forces
-(finite) and the gas state (finite, bounded U and k; the sandFoam log scanned for
+The watchdog (``orchestrator.watchdog``) checks every exchanged state: the particle census
+(finite states and drag forces, count, box, speed bound), void fraction (bounded cells
+counted) and the gas state (finite, bounded U and k; the sandFoam log scanned for
 ``FOAM FATAL`` and ``bounding``). On any failure, a dead solver or Ctrl-C the coupler
 writes ``transport.csv`` so far and ``failure.txt`` (step, time, message), asks the other
 solver to stop (each keeps what it wrote: VTK snapshots, the last OpenFOAM time), kills
@@ -55,7 +59,9 @@ from ..output.incomplete import aside_note, set_aside_incomplete
 from ..rundir import RunDir, write_atomic
 from ..scene import Scene
 from ..watchdog import Watchdog, WatchdogReport
-from .momentum import lag_carry, momentum_imbalance, particle_force, prepare_exchange
+from .local import LocalParticles
+from .momentum import lag_carry, momentum_imbalance
+from .particle_side import StepReply, held
 
 STOP_GRACE_S = 5.0
 MOMENTUM_TOLERANCE = 1e-9
@@ -87,9 +93,10 @@ class CoupledResult:
     watchdog: Optional[WatchdogReport] = None
 
 
-def transport_rate(scene: Scene, v: np.ndarray) -> float:
-    """Q = sum m u_x / (L_x depth), kg m^-1 s^-1 (the integral of q(y) over the height)."""
-    return float(scene.particles.mass_kg * v[:, 0].sum() / (scene.domain.length_x_m * scene.depth_m))
+def transport_rate(scene: Scene, sum_vx_m_s: float) -> float:
+    """Q = m sum u_x / (L_x depth), kg m^-1 s^-1 (the integral of q(y) over the height), from the
+    particles' sum of u_x (the census's)."""
+    return float(scene.particles.mass_kg * sum_vx_m_s / (scene.domain.length_x_m * scene.depth_m))
 
 
 @dataclass(frozen=True)
@@ -213,6 +220,8 @@ def run_coupled(
         gas = GasSolver(scene, exchange_dir=place.gas)
     if peer is None:
         peer = make_peer(dem, scene, run_dir, exchange_dir=place.dem, ranks=dem_ranks)
+    if not getattr(peer, "computes_particle_side", False):
+        peer = LocalParticles(peer, scene, mesh)
     loop = None
     try:
         gas.write_input(run_dir)
@@ -265,10 +274,9 @@ class CouplerLoop:
     def run(self, t_start: float, restore: Optional[Path]) -> None:
         """Start both solvers, run every fluid step of the segment, stop both."""
         self.start(t_start, restore)
-        step = self.concurrent_step if self.scene.coupling.schedule == "concurrent" else self.sequential_step
         for n in range(self.state.step + 1, self.cadence.last + 1):
             self.n = n
-            step(n).add_to(self.timing)
+            self.step(n).add_to(self.timing)
             t0 = time.perf_counter()
             self.after_step(n)
             self.timing.bookkeeping_s += time.perf_counter() - t0
@@ -276,71 +284,46 @@ class CouplerLoop:
         self.gas.stop()
 
     def start(self, t_start: float, restore: Optional[Path]) -> None:
-        """The gas's and the DEM's initial states, checked; the first Q sample of a fresh run."""
+        """Start both solvers; check the gas's initial state and the particles' first answer;
+        the first Q sample of a fresh run."""
         n0 = self.state.step
         gas_state = self.gas.execute(self.run_dir, coupler_pid=os.getpid(), first_step=n0)
-        self.ids, self.x, self.v = self.peer.start(first_step=n0, last_step=self.cadence.last,
-                                                   checkpoint_every=self.cadence.checkpoint_every, restore=restore)
+        self.take_gas(n0, gas_state)
+        self.reply = self.peer.start(self.u, speed_bound_m_s=self.watch.speed_bound, first_step=n0,
+                                     last_step=self.cadence.last, checkpoint_every=self.cadence.checkpoint_every,
+                                     restore=restore)
         _write_pids(self.run_dir, self.gas, self.peer)
         self.timing.startup_s = time.perf_counter() - t_start
         self.check_particles(n0)
-        self.take_gas(n0, gas_state)
         if restore is None:
-            self.state.rows.append((0.0, transport_rate(self.scene, self.v)))
+            self.state.rows.append((0.0, transport_rate(self.scene, self.reply.census.sum_vx_m_s)))
 
-    def sequential_step(self, n: int) -> _Phases:
-        """The gas steps first; the DEM then feels the new gas velocity (balanced every step)."""
+    def step(self, n: int) -> _Phases:
+        """One fluid step, either schedule: the gas with the particles' feed, then the particle side
+        with the new gas velocity. In the concurrent schedule the DEM is already advancing (its drag
+        from the previous gas velocity) while the gas solves; its lag is handed back to the gas."""
         t0 = time.perf_counter()
-        feed = self.feed(n, carry=None)
+        feed = self.reply.feed
+        self.watch.check_void_fraction(n, n * self.dt_f, feed, self.scene.coupling.alpha_min)
+        self.state.bounded_max = max(self.state.bounded_max, feed.bounded_cells)
+        concurrent = self.scene.coupling.schedule == "concurrent"
+        carry = self.state.carry if concurrent else np.zeros_like(self.state.carry)
+        source = feed.source + carry
         t1 = time.perf_counter()
-        self.take_gas(n, self.gas.step(feed.alpha, feed.ksl, feed.source))
+        self.take_gas(n, self.gas.step(feed.alpha, feed.ksl, source))
         t2 = time.perf_counter()
-        force = self.force(n, feed)
-        if self.scene.coupling.two_way and not self.held(n):
-            self.check_balance(n, feed, force)
+        self.peer.post(n, self.u)
+        self.reply = self.peer.reply(n)
         t3 = time.perf_counter()
-        self.x, self.v = self.peer.advance(n, force)
-        t4 = time.perf_counter()
         self.check_particles(n)
-        return _Phases(t0, t1, t2, t3, t4)
-
-    def concurrent_step(self, n: int) -> _Phases:
-        """Both solvers advance at once; the particles feel the previous gas velocity."""
-        t0 = time.perf_counter()
-        feed = self.feed(n, carry=self.state.carry)
-        force = self.force(n, feed)
-        t1 = time.perf_counter()
-        # the DEM (the slower code) first: ringing a peer may hand it this core at once
-        self.peer.send(n, force)
-        self.gas.send(n, feed.alpha, feed.ksl, feed.source)
-        gas_state = self.gas.receive(n)
-        t2 = t3 = time.perf_counter()
-        self.x, self.v = self.peer.receive(n)
-        t4 = time.perf_counter()
-        self.take_gas(n, gas_state)
-        if self.scene.coupling.two_way and not self.held(n):
-            self.state.carry = lag_carry(feed, force, self.u, self.scene.gas.density_kg_m3, self.volumes,
-                                         self.state.carry)
-        self.check_particles(n)
-        return _Phases(t0, t1, t2, t3, t4)
-
-    def feed(self, n: int, carry: Optional[np.ndarray]):
-        """Void fraction and the gas's drag terms from the particles now, checked."""
-        feed = prepare_exchange(self.scene, self.mesh, self.volumes, self.x, self.v, self.u, carry)
-        self.watch.check_void_fraction(n, n * self.dt_f, feed.voids, self.scene.coupling.alpha_min)
-        self.state.bounded_max = max(self.state.bounded_max, feed.voids.bounded_cells)
-        return feed
-
-    def held(self, n: int) -> bool:
-        """True while the grains are held against the wind (fluid step n ends at or before
-        coupling.release_s): the gas feels them, they feel no drag."""
-        return n * self.dt_f <= self.scene.coupling.release_s * (1.0 + 1e-12)
-
-    def force(self, n: int, feed) -> np.ndarray:
-        """The drag on each particle from the gas velocity now, checked (zero while held)."""
-        force = particle_force(feed, self.u)
-        self.watch.check_forces(n, n * self.dt_f, self.ids, force)
-        return np.zeros_like(force) if self.held(n) else force
+        if self.scene.coupling.two_way and not held(self.scene, n):
+            rho = self.scene.gas.density_kg_m3
+            if concurrent:
+                self.state.carry = lag_carry(feed.ksl, source, self.reply.force_cells, self.u, rho, self.volumes,
+                                             carry)
+            else:
+                self.check_balance(n, feed, self.reply)
+        return _Phases(t0, t1, t2, t2, t3)
 
     def take_gas(self, n: int, gas_state) -> None:
         """Check the gas's state of step n; keep the velocity the particles feel."""
@@ -348,12 +331,13 @@ class CouplerLoop:
         self.u = in_plane(gas_state.U, self.two_d)
 
     def check_particles(self, n: int) -> None:
-        self.watch.check_particles(n, n * self.dt_f, self.ids, self.x, self.v, solver=self.peer.label,
-                                   log_file=self.peer.log_file)
+        self.watch.check_census(n, n * self.dt_f, self.reply.census, solver=self.peer.label,
+                                log_file=self.peer.log_file)
 
-    def check_balance(self, n: int, feed, force: np.ndarray) -> None:
+    def check_balance(self, n: int, feed, reply: StepReply) -> None:
         """Drag on the particles and the gas's momentum gain must cancel to round-off."""
-        imbalance = momentum_imbalance(feed, force, self.u, self.scene.gas.density_kg_m3, self.volumes)
+        imbalance = momentum_imbalance(feed.ksl, feed.source, reply.force_cells, reply.census.abs_force_sum_n,
+                                       self.u, self.scene.gas.density_kg_m3, self.volumes)
         self.state.worst = max(self.state.worst, imbalance)
         if imbalance > MOMENTUM_TOLERANCE:
             raise SolverFailed("coupler", f"momentum exchange unbalanced by {imbalance:.3g} at fluid"
@@ -364,7 +348,7 @@ class CouplerLoop:
         self.state.step = n
         self.timing.fluid_steps = n
         if self.cadence.samples_q(n):
-            q = transport_rate(self.scene, self.v)
+            q = transport_rate(self.scene, self.reply.census.sum_vx_m_s)
             self.state.rows.append((n * self.dt_f, q))
             if self.live is not None:
                 self.live["Q"] = q

@@ -67,16 +67,19 @@ class GasFeed:
                                 for i in range(per_particle.shape[1])])
 
 
-def prepare_exchange(scene, mesh, volumes, x, v, u_cells, carry=None) -> GasFeed:
+def prepare_exchange(scene, mesh, volumes, x, v, u_cells, carry=None, reduce=None) -> GasFeed:
     """Void fraction, drag coefficients and the gas's implicit/explicit drag terms.
 
     ``carry`` (cells, 3; m/s2) is added to the explicit source: the concurrent schedule's
-    momentum owed to the gas from the previous step (:func:`lag_carry`).
+    momentum owed to the gas from the previous step (:func:`lag_carry`). With ``reduce`` (a sum
+    over MPI ranks of a per-cell array) ``x``, ``v`` are one rank's particles: the per-particle
+    terms stay theirs, the per-cell sums (solid volume, Ksl, S) are the ranks' total.
     """
+    reduce = reduce if reduce is not None else (lambda a: a)
     c = scene.coupling
     gas = scene.gas
     p = scene.particles
-    vf = void_fraction(mesh, x, p.radius_m, model=c.void_fraction, alpha_min=c.alpha_min)
+    vf = void_fraction(mesh, x, p.radius_m, model=c.void_fraction, alpha_min=c.alpha_min, reduce=reduce)
     cells = vf.cell_of_particle
     shares = vf.shares if c.drag_cells == "shared" else None
     u_own = u_cells[cells] if shares is None else shares @ u_cells
@@ -95,25 +98,27 @@ def prepare_exchange(scene, mesh, volumes, x, v, u_cells, carry=None) -> GasFeed
     if not c.two_way:
         return feed
     scale = 1.0 / (gas.density_kg_m3 * volumes)
-    ksl = feed.to_cells(k_eff, n_cells) * scale
-    source = feed.to_cells(k_eff[:, None] * w, n_cells) * scale[:, None]
+    sums = reduce(np.column_stack([feed.to_cells(k_eff, n_cells), feed.to_cells(k_eff[:, None] * w, n_cells)]))
+    ksl = sums[:, 0] * scale
+    source = sums[:, 1:] * scale[:, None]
     if carry is not None:
         source = source + carry
     return replace(feed, alpha=vf.alpha, ksl=ksl, source=source)
 
 
-def lag_carry(feed: GasFeed, force: np.ndarray, u_cells_new: np.ndarray, rho_f: float, volumes,
-              carry_in: np.ndarray) -> np.ndarray:
+def lag_carry(ksl: np.ndarray, source: np.ndarray, force_cells: np.ndarray, u_cells_new: np.ndarray,
+              rho_f: float, volumes, carry_in: np.ndarray) -> np.ndarray:
     """Source (cells, 3; m/s2) that returns to the gas, next step, what this step left unbalanced.
 
     In the concurrent schedule the particles' force uses the gas velocity of the previous
     step while the gas's implicit sink uses the new one. The difference of this step (the
-    gas's gain without the carry it received, plus the particles' gain) is handed back one
-    step later, so over a run the exchange is balanced but for the last step's difference.
+    gas's gain without the carry it received, plus the particles' gain ``force_cells``, the drag
+    on the particles summed per cell by the drag's shares) is handed back one step later, so over
+    a run the exchange is balanced but for the last step's difference. ``source`` is the one
+    the gas received, carry included.
     """
-    on_particles = feed.to_cells(force, volumes.shape[0])
-    gas_gain = rho_f * volumes[:, None] * (feed.source - carry_in - feed.ksl[:, None] * u_cells_new)
-    return -(on_particles + gas_gain) / (rho_f * volumes[:, None])
+    gas_gain = rho_f * volumes[:, None] * (source - carry_in - ksl[:, None] * u_cells_new)
+    return -(force_cells + gas_gain) / (rho_f * volumes[:, None])
 
 
 def particle_force(feed: GasFeed, u_cells_new: np.ndarray) -> np.ndarray:
@@ -121,9 +126,12 @@ def particle_force(feed: GasFeed, u_cells_new: np.ndarray) -> np.ndarray:
     return feed.k_eff[:, None] * (feed.at_particles(u_cells_new) - feed.relax_from)
 
 
-def momentum_imbalance(feed: GasFeed, force: np.ndarray, u_cells_new: np.ndarray, rho_f: float, volumes) -> float:
-    """|sum F_p + (momentum the gas received)| / sum |F_p|: zero to round-off in two-way coupling."""
-    gas_gain = rho_f * np.sum(volumes[:, None] * (feed.source - feed.ksl[:, None] * u_cells_new), axis=0)
-    total = force.sum(axis=0) + gas_gain
-    scale = np.abs(force).sum() + 1e-300
-    return float(np.abs(total).max() / scale)
+def momentum_imbalance(ksl: np.ndarray, source: np.ndarray, force_cells: np.ndarray, abs_force_sum: float,
+                       u_cells_new: np.ndarray, rho_f: float, volumes) -> float:
+    """|sum F_p + (momentum the gas received)| / sum |F_p|: zero to round-off in two-way coupling.
+
+    ``force_cells`` is the drag on the particles summed per cell, ``abs_force_sum`` the sum of
+    |F_p| components: both can be summed over MPI ranks, so the check needs no particle here."""
+    gas_gain = rho_f * np.sum(volumes[:, None] * (source - ksl[:, None] * u_cells_new), axis=0)
+    total = force_cells.sum(axis=0) + gas_gain
+    return float(np.abs(total).max() / (abs_force_sum + 1e-300))

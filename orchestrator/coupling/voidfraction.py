@@ -63,9 +63,11 @@ def cell_index(mesh, position_m: np.ndarray) -> np.ndarray:
     return (k * mesh.ny + j) * mesh.nx + i
 
 
-def void_fraction(mesh, position_m, radius_m: float, model: str = "centre", alpha_min: float = 0.3) -> VoidFraction:
+def void_fraction(mesh, position_m, radius_m: float, model: str = "centre", alpha_min: float = 0.3,
+                  reduce=None) -> VoidFraction:
+    """The void fraction of ``position_m``'s particles; with ``reduce`` (a sum over MPI ranks of a
+    per-cell array) the particles are one rank's share and the solid volume is the ranks' sum."""
     position_m = np.asarray(position_m, float)
-    n = position_m.shape[0]
     vp = 4.0 / 3.0 * np.pi * radius_m**3
     cells = cell_index(mesh, position_m)
     solid = np.zeros(mesh.n_cells)
@@ -77,11 +79,16 @@ def void_fraction(mesh, position_m, radius_m: float, model: str = "centre", alph
         solid = vp * np.asarray(shares.sum(axis=0)).ravel()
     else:
         raise ValueError(f"void fraction model {model!r} unknown; allowed: 'centre', 'smoothed'")
-    raw = 1.0 - solid / mesh.volumes()
-    bounded = int(np.count_nonzero(raw < alpha_min))
-    return VoidFraction(np.clip(raw, alpha_min, 1.0), solid, cells, bounded, shares) if n else VoidFraction(
-        np.ones(mesh.n_cells), solid, cells, 0, shares
-    )
+    if reduce is not None:
+        solid = reduce(solid)
+    alpha, bounded = bound_gas_fraction(solid, mesh.volumes(), alpha_min)
+    return VoidFraction(alpha, solid, cells, bounded, shares)
+
+
+def bound_gas_fraction(solid_volume: np.ndarray, volumes: np.ndarray, alpha_min: float) -> tuple[np.ndarray, int]:
+    """alpha_f = 1 - solid / V bounded to [alpha_min, 1], and the number of cells raised to alpha_min."""
+    raw = 1.0 - solid_volume / volumes
+    return np.clip(raw, alpha_min, 1.0), int(np.count_nonzero(raw < alpha_min))
 
 
 def _axis_weights(edges, coords, r, periodic_length=None):

@@ -44,9 +44,13 @@ def test_speed_bound_stops_the_run(dem, tmp_path, monkeypatch, liggghts_binary):
     assert (tmp_path / "failure.txt").read_text().startswith(f"stopped at fluid step {step} ")
 
 
-def test_nan_drag_force_stops_the_run(tmp_path, monkeypatch, liggghts_binary):
+def test_nan_drag_force_stops_the_run(tmp_path, monkeypatch):
+    """The reference DEM's particle side runs in this process, where a drag can be poisoned; the
+    LIGGGHTS worker's census travels through its exchange record (test_census_survives_the_record)."""
+    from orchestrator.coupling import particle_side
+
     scene = scene_from_dict(bed())
-    real = coupler.particle_force
+    real = particle_side.particle_force
     calls = {"n": 0}
 
     def poisoned(feed, u):
@@ -56,12 +60,43 @@ def test_nan_drag_force_stops_the_run(tmp_path, monkeypatch, liggghts_binary):
             f[17, 0] = np.nan
         return f
 
-    monkeypatch.setattr(coupler, "particle_force", poisoned)
+    monkeypatch.setattr(particle_side, "particle_force", poisoned)
     with pytest.raises(SolverFailed) as info:
-        coupler.run_coupled(scene, tmp_path, "liggghts")
+        coupler.run_coupled(scene, tmp_path, "reference")
     msg = str(info.value)
     assert msg.startswith("coupler failed: fluid step 30 (t = 0.0006 s): the drag force on particle 18 is not finite")
     _outputs_readable(tmp_path)
+
+
+def test_census_survives_the_record(tmp_path):
+    """A non-finite drag and a lost grain, as the LIGGGHTS worker reports them, reach the watchdog."""
+    from orchestrator.coupling.census import ParticleCensus
+    from orchestrator.coupling.particle_side import CellFeed, StepReply
+    from orchestrator.dem.liggghts.exchange import DemExchange
+    from orchestrator.watchdog import Watchdog
+
+    scene = scene_from_dict(bed())
+    n = 40
+    ids = np.arange(1, n + 1)
+    x = np.full((n, 3), 0.001)
+    v = np.zeros((n, 3))
+    force = np.zeros((n, 3))
+    force[[7, 3], 1] = [np.inf, np.nan]
+    x[5, 1] = -0.5
+    census = ParticleCensus.of(ids, x, v, [(1, 0.0, 0.01)], 1.0, force=force)
+    cells = 6
+    volumes = np.full(cells, 1e-9)
+    solid = np.array([0.0, 0.8e-9, 0.0, 0.9e-9, 0.1e-9, 0.0])
+    feed = CellFeed.from_solid(solid, volumes, 0.3, np.zeros(cells), np.zeros((cells, 3)))
+    ex = DemExchange(tmp_path, side="dem")
+    ex.write_reply(StepReply(9, feed, np.zeros((cells, 3)), census), time=0.1)
+    back = DemExchange(tmp_path).read_reply(9, volumes, 0.3)
+    assert back.census.bad_force_id == 4 and back.census.bad_force_count == 2
+    assert np.isnan(back.census.bad_force_y) and back.feed.bounded_cells == 2
+    np.testing.assert_array_equal(back.feed.alpha, [1.0, 0.3, 1.0, 0.3, 0.9, 1.0])
+    assert back.census.outside_id == 6 and back.census.outside_value_m == -0.5
+    with pytest.raises(SolverFailed, match=r"the drag force on particle 4 is not finite \(\[0.0, nan, 0.0\]\)"):
+        Watchdog(scene).check_census(9, 0.1, back.census)
 
 
 def test_diverged_gas_stops_the_run(tmp_path, monkeypatch, liggghts_binary):

@@ -2,33 +2,44 @@
 
 Same record format as the gas exchange (``orchestrator.exchange.records``: 64-byte header
 with magic, version, kind, step, shape; little-endian float64; written under a temporary
-name and renamed). Per fluid step n:
+name and renamed). The DEM process computes the particles' half of the exchange itself
+(``orchestrator.coupling.particle_side``), so every record is per cell. Per fluid step n:
 
-- the DEM writes ``from_dem.<n>.bin``: (N, 7) rows id, x, y, z, vx, vy, vz, sorted by id
-  (n = 0 is the initial state, written once the deck is set up);
-- the coupler writes ``to_dem.<n>.bin``: (N, 3) force on each particle (same id order),
-  held for the fluid step's DEM steps; the DEM then writes ``from_dem.<n>.bin``.
+- the coupler writes ``to_dem.<n>.bin``: (cells, 3) the gas velocity after gas step n (the
+  one the particles feel; n = first step: the gas's initial state);
+- the DEM answers with ``from_dem.<n>.bin``: (cells + CENSUS_ROWS, 8): per cell the solid
+  volume (m^3; the gas fraction follows from it exactly as the DEM bounded it), Ksl, Sx, Sy, Sz
+  (the feed of gas step n + 1) and Fx, Fy, Fz (the drag the particles received in step n, summed
+  per cell), then CENSUS_ROWS rows holding, flattened, the particle census
+  (``orchestrator.coupling.census``) of the state after step n.
 
-Each writer rings the reader's doorbell (``dem.bell``, ``coupler.bell``, made by the
-coupler's ``prepare``; without them both sides poll), each reader waits on its own bell with
-a bounded wait that also watches the peer's process; a ``stop`` file (rung like a record)
-ends the DEM cleanly. Consumed files are deleted by the reader.
+``worker.json`` (written by the coupler before the DEM starts) holds the resolved scene and the
+watchdog's speed bound. Each writer rings the reader's doorbell (``dem.bell``,
+``coupler.bell``, made by the coupler's ``prepare``; without them both sides poll), each
+reader waits on its own bell with a bounded wait that also watches the peer's process; a
+``stop`` file (rung like a record) ends the DEM cleanly. Consumed files are deleted by the reader.
 """
 
 from __future__ import annotations
 
+import json
+import math
 import os
 from pathlib import Path
 from typing import Callable, Literal, Optional
 
 import numpy as np
 
-from ...errors import ResultReadError
+from ...coupling.census import WIDTH as CENSUS_WIDTH
+from ...coupling.census import ParticleCensus
+from ...coupling.particle_side import CellFeed, StepReply
 from ...exchange.doorbell import Doorbell, bell_path, bells_wanted, make_bells
 from ...exchange.records import KIND_FROM_DEM, KIND_TO_DEM, STOP_FILE, read_record, step_file, write_record
 from ...exchange.wait import wait_for_file
 
-FROM_DEM_COLUMNS = ("id", "x", "y", "z", "vx", "vy", "vz")
+FROM_DEM_COLUMNS = ("solid_volume", "Ksl", "Sx", "Sy", "Sz", "Fx", "Fy", "Fz")
+CENSUS_ROWS = math.ceil(CENSUS_WIDTH / len(FROM_DEM_COLUMNS))
+SETUP_FILE = "worker.json"
 DEM_READER = "dem"
 COUPLER_READER = "coupler"
 
@@ -79,30 +90,45 @@ class DemExchange:
     def stop_file(self) -> Path:
         return self.dir / STOP_FILE
 
-    def write_state(self, step: int, ids: np.ndarray, x: np.ndarray, v: np.ndarray, time: float) -> None:
-        data = np.empty((ids.shape[0], len(FROM_DEM_COLUMNS)))
-        data[:, 0] = ids
-        data[:, 1:4] = x
-        data[:, 4:7] = v
-        write_record(self.from_dem(step), KIND_FROM_DEM, step, data, time=time)
+    def write_setup(self, setup: dict) -> None:
+        (self.dir / SETUP_FILE).write_text(json.dumps(setup))
+
+    def read_setup(self) -> dict:
+        return json.loads((self.dir / SETUP_FILE).read_text())
+
+    def write_gas(self, step: int, u_cells: np.ndarray, time: float) -> None:
+        write_record(self.to_dem(step), KIND_TO_DEM, step, np.asarray(u_cells, float), time=time)
         self.ring()
 
-    def read_state(self, step: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        rec = read_record(self.from_dem(step), kind=KIND_FROM_DEM, step=step, nrows=n, ncols=len(FROM_DEM_COLUMNS))
-        self.from_dem(step).unlink()
-        ids = rec.data[:, 0].astype(np.int64)
-        if np.any(np.diff(ids) <= 0):
-            raise ResultReadError(f"{rec.path}: particle ids are not sorted and unique")
-        return ids, rec.data[:, 1:4], rec.data[:, 4:7], rec.time
-
-    def write_forces(self, step: int, force: np.ndarray, time: float) -> None:
-        write_record(self.to_dem(step), KIND_TO_DEM, step, np.asarray(force, float), time=time)
-        self.ring()
-
-    def read_forces(self, step: int, n: int) -> np.ndarray:
-        rec = read_record(self.to_dem(step), kind=KIND_TO_DEM, step=step, nrows=n, ncols=3)
+    def read_gas(self, step: int, cells: int) -> np.ndarray:
+        rec = read_record(self.to_dem(step), kind=KIND_TO_DEM, step=step, nrows=cells, ncols=3)
         self.to_dem(step).unlink()
         return rec.data
+
+    def write_reply(self, reply: StepReply, time: float) -> None:
+        f = reply.feed
+        cells = f.alpha.shape[0]
+        width = len(FROM_DEM_COLUMNS)
+        data = np.zeros((cells + CENSUS_ROWS, width))
+        data[:cells, 0] = f.solid_volume
+        data[:cells, 1] = f.ksl
+        data[:cells, 2:5] = f.source
+        data[:cells, 5:8] = reply.force_cells
+        tail = reply.census.to_row()
+        data[cells:].flat[:tail.size] = tail
+        write_record(self.from_dem(reply.step), KIND_FROM_DEM, reply.step, data, time=time)
+        self.ring()
+
+    def read_reply(self, step: int, volumes: np.ndarray, alpha_min: float) -> StepReply:
+        """The DEM's answer to fluid step ``step`` on a mesh of cells of ``volumes``."""
+        cells = volumes.shape[0]
+        rec = read_record(self.from_dem(step), kind=KIND_FROM_DEM, step=step, nrows=cells + CENSUS_ROWS,
+                          ncols=len(FROM_DEM_COLUMNS))
+        self.from_dem(step).unlink()
+        d = rec.data
+        tail = d[cells:].ravel()
+        feed = CellFeed.from_solid(d[:cells, 0].copy(), volumes, alpha_min, d[:cells, 1].copy(), d[:cells, 2:5].copy())
+        return StepReply(step, feed, d[:cells, 5:8].copy(), ParticleCensus.from_row(tail))
 
     def request_stop(self) -> None:
         tmp = self.dir / ".stop.tmp"

@@ -1,9 +1,11 @@
 """LIGGGHTS as the coupler's DEM peer: a worker process driven through exchange files.
 
-``start()`` launches ``orchestrator.dem.liggghts.worker`` and returns the initial
-(ids, x, v); ``send(n, force)`` hands it the forces of fluid step n, ``receive(n)`` waits
-for the state it then writes. ``save_checkpoint`` moves the worker's restart file into
-the checkpoint being built; ``start(..., restore=directory)`` renders a deck that
+The worker computes the particles' half of the exchange on its own ranks
+(``orchestrator.coupling.particle_side``), so this peer speaks in cells: ``start(u0, ...)``
+launches ``orchestrator.dem.liggghts.worker`` and returns its first :class:`StepReply` (the
+initial state's census and the first feed); ``post(n, u)`` hands it the gas velocity after gas
+step n, ``reply(n)`` waits for its answer. ``save_checkpoint`` moves the worker's restart file
+into the checkpoint being built; ``start(..., restore=directory)`` renders a deck that
 continues from one.
 """
 
@@ -16,8 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ...coupling.particle_side import StepReply
 from ...errors import SolverFailed, last_lines
-from ...placement import particle_total
+from ...gas.mesh import block_mesh
 from ...process import ManagedProcess, exit_text
 from ...rundir import RunDir
 from ...scene import Scene
@@ -34,6 +37,8 @@ class LiggghtsPeer:
 
     name = "liggghts"
     label = "LIGGGHTS"
+    computes_particle_side = True
+    """The coupler hands it cells, not particles (``orchestrator.coupling.local`` is not needed)."""
 
     def __init__(self, scene: Scene, run_dir: Path, timeout_s: float = 120.0, exchange_dir: Path | None = None,
                  ranks: int | None = None):
@@ -43,7 +48,6 @@ class LiggghtsPeer:
         self.timeout_s = timeout_s
         self.exchange = DemExchange(exchange_dir if exchange_dir is not None else RunDir(self.run_dir).dem_exchange)
         self.proc: ManagedProcess | None = None
-        self.n = particle_total(scene)
         self.timing = {"write_s": 0.0, "wait_s": 0.0, "wait_cpu_s": 0.0, "read_s": 0.0}
 
     @property
@@ -57,9 +61,11 @@ class LiggghtsPeer:
     def write_input(self) -> None:
         LiggghtsSolver(self.scene).write_input(self.run_dir)
 
-    def start(self, first_step: int = 0, last_step: int | None = None, checkpoint_every: int = 0,
-              restore: Path | None = None):
+    def start(self, u_cells: np.ndarray, *, speed_bound_m_s: float, first_step: int = 0,
+              last_step: int | None = None, checkpoint_every: int = 0, restore: Path | None = None) -> StepReply:
         self.exchange.prepare()
+        self.exchange.write_setup({"scene": self.scene.model_dump(mode="json"), "speed_bound_m_s": speed_bound_m_s})
+        self.volumes = block_mesh(self.scene).volumes()
         c = self.scene.coupling
         fluid_steps = last_step if last_step is not None else self.scene.fluid_steps
         argv = [
@@ -87,9 +93,8 @@ class LiggghtsPeer:
                                                           env.get("PYTHONPATH")]))
         self.proc = ManagedProcess(argv, cwd=self.run_dir, stdout=self._log, env=env, name="LIGGGHTS worker")
         self.command = argv
-        ids, x, v, _ = self._receive(first_step)
-        self.ids = ids
-        return ids, x, v
+        self.post(first_step, u_cells)
+        return self.reply(first_step)
 
     def save_checkpoint(self, step: int, directory: Path) -> None:
         """Move the worker's restart file of fluid step ``step`` into the checkpoint being built."""
@@ -102,7 +107,14 @@ class LiggghtsPeer:
     def _alive(self) -> bool:
         return self.proc is not None and self.proc.poll() is None
 
-    def _receive(self, step: int):
+    def post(self, step: int, u_cells: np.ndarray) -> None:
+        """Hand the worker the gas velocity after gas step ``step``."""
+        t0 = time.perf_counter()
+        self.exchange.write_gas(step, u_cells, time=step * self.scene.coupling.fluid_dt_s)
+        self.timing["write_s"] += time.perf_counter() - t0
+
+    def reply(self, step: int) -> StepReply:
+        """Wait for the worker's answer to fluid step ``step``."""
         path = self.exchange.from_dem(step)
         t0, c0 = time.perf_counter(), time.process_time()
         outcome = self.exchange.wait(path, self.timeout_s, self._alive)
@@ -113,7 +125,7 @@ class LiggghtsPeer:
             t = step * self.scene.coupling.fluid_dt_s
             reason = (f"the LIGGGHTS worker (pid {self.proc.pid}) {exit_text(rc)} during fluid step {step}"
                       f" (t = {t:.6g} s)" if outcome == "dead"
-                      else f"no state for fluid step {step} (t = {t:.6g} s) within {self.timeout_s:g} s")
+                      else f"no answer for fluid step {step} (t = {t:.6g} s) within {self.timeout_s:g} s")
             if self._log is not None:
                 self._log.flush()
             worker_tail = last_lines(self.run_dir / WORKER_LOG, 6)
@@ -121,24 +133,10 @@ class LiggghtsPeer:
                 reason += "\n  last lines of " + WORKER_LOG + ":\n" + "\n".join("    " + ln for ln in worker_tail)
             raise SolverFailed(self.label, reason, command=self.command, run_dir=self.run_dir,
                                log_file=self.log_file)
-        out = self.exchange.read_state(step, self.n)
+        out = self.exchange.read_reply(step, self.volumes, self.scene.coupling.alpha_min)
         self.timing["wait_s"] += t1 - t0
         self.timing["read_s"] += time.perf_counter() - t1
         return out
-
-    def send(self, step: int, force: np.ndarray) -> None:
-        """Hand the forces of fluid step ``step`` to the worker, which starts advancing at once."""
-        t0 = time.perf_counter()
-        self.exchange.write_forces(step, force, time=step * self.scene.coupling.fluid_dt_s)
-        self.timing["write_s"] += time.perf_counter() - t0
-
-    def receive(self, step: int):
-        _, x, v, _ = self._receive(step)
-        return x, v
-
-    def advance(self, step: int, force: np.ndarray):
-        self.send(step, force)
-        return self.receive(step)
 
     def stop(self, timeout_s: float = 30.0) -> None:
         """Ask the worker to stop (stop file), wait up to ``timeout_s``, then end it for sure."""

@@ -1,8 +1,9 @@
 """The coupled worker's ranks: one process alone, or P processes under ``mpirun -np P``.
 
-Rank 0 alone touches the exchange directory; every other rank only runs LIGGGHTS. What the
-ranks must agree on (the forces, whether to go on) comes from rank 0 by broadcast, so the
-ranks cannot diverge: each LIGGGHTS command is collective and must be called by all of them.
+Rank 0 alone touches the exchange directory. What the ranks must agree on (the gas velocity,
+whether to go on) comes from rank 0 by broadcast, so the ranks cannot diverge: each LIGGGHTS
+command is collective and must be called by all of them. Each rank computes the exchange of
+its own particles; per-cell sums are reduced over the ranks and the censuses gathered on rank 0.
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ import time
 from typing import Any, Optional
 
 import numpy as np
+
+from ...coupling.census import ParticleCensus
 
 DECIDE_POLL_S = 0.0005
 """How often a waiting rank looks for rank 0's decision."""
@@ -44,6 +47,22 @@ class SerialRanks:
         out = np.empty((n, rows.shape[1]))
         out[ids - 1] = rows
         return out
+
+    def allreduce_sum(self, array: np.ndarray) -> np.ndarray:
+        """The sum over the ranks of a per-cell array, on every rank."""
+        return np.asarray(array, dtype=float)
+
+    def all_true(self, flag: bool) -> bool:
+        """True on every rank when ``flag`` is true on every rank."""
+        return bool(flag)
+
+    def bcast_object(self, value: Any) -> Any:
+        """Rank 0's ``value`` (a small picklable object) on every rank."""
+        return value
+
+    def combine_census(self, census: ParticleCensus) -> ParticleCensus:
+        """The census of all ranks' particles on rank 0 (this rank's own elsewhere)."""
+        return census
 
     def abort(self, code: int) -> None:
         raise SystemExit(code)
@@ -97,6 +116,22 @@ class MpiRanks(SerialRanks):
         self.comm.Gatherv(local_ids, None, root=0)
         self.comm.Gatherv(local, None, root=0)
         return None
+
+    def allreduce_sum(self, array: np.ndarray) -> np.ndarray:
+        local = np.ascontiguousarray(array, dtype=float)
+        out = np.empty_like(local)
+        self.comm.Allreduce(local, out, op=self.MPI.SUM)
+        return out
+
+    def all_true(self, flag: bool) -> bool:
+        return bool(self.comm.allreduce(int(bool(flag)), op=self.MPI.MIN))
+
+    def bcast_object(self, value: Any) -> Any:
+        return self.comm.bcast(value, root=0)
+
+    def combine_census(self, census: ParticleCensus) -> ParticleCensus:
+        parts = self.comm.gather(census, root=0)
+        return ParticleCensus.combine(parts) if self.root else census
 
     def abort(self, code: int) -> None:
         self.comm.Abort(code)

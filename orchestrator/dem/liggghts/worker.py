@@ -4,21 +4,28 @@
         --exchanges N --coupler-pid PID [--timeout S] [--deck FILE] [--first-exchange N0]
         [--checkpoint-every M] [--mpi]
 
-With ``--mpi`` it runs as one rank of ``mpirun -np P``: LIGGGHTS opens on MPI_COMM_WORLD
-(mpi4py), rank 0 alone reads and writes the exchange, gathers the positions and velocities in
-id order and broadcasts the forces and every decision (go on, stop, fail), so that all ranks
-take the same path; MPI is finalised at exit (mpi4py), or the job aborted on an unexpected error.
+It computes the particles' half of the exchange itself (``orchestrator.coupling.particle_side``:
+void fraction, drag, the per-cell sums and a census of the particles for the watchdog), so
+that what it exchanges with the coupler grows with the cells, not with the particles. With
+``--mpi`` it runs as one rank of ``mpirun -np P``: LIGGGHTS opens on MPI_COMM_WORLD (mpi4py);
+each rank does that work for its own particles, the per-cell sums are reduced over the ranks,
+rank 0 alone reads and writes the exchange and broadcasts the gas velocity and every decision
+(go on, stop, fail), so that all ranks take the same path; MPI is finalised at exit (mpi4py),
+or the job aborted on an unexpected error.
 
-It reads the run's deck (which has no run command), writes the initial state, then for
-each fluid step waits for the coupler's forces, sets them, advances K DEM steps and writes
-the new state. A restart reads a deck that continues from a restart file and starts
-counting at fluid step N0. Every M fluid steps and after the last one it writes the
-LIGGGHTS restart file ``dem-<n>.restart`` (before the state of that step, so the file is
-complete when the coupler sees the state) for the coupler's checkpoint. It stops cleanly on
-the coupler's stop file, and exits with a message in log.liggghts when the coupler is gone, a
-particle is lost or a value is not finite. On any exit it writes ``profile.liggghts.json``:
-where its fluid steps went (waiting, reading, setting the drag, LIGGGHTS' own steps, taking
-positions and velocities, writing the state).
+It reads the run's deck (which has no run command) and the coupler's ``worker.json`` (the
+scene, the speed bound), waits for the gas's initial velocity and answers with the first
+feed, then for each fluid step: the drag on its particles (from the new gas velocity in the
+sequential schedule, from the previous one at once in the concurrent schedule, the gas
+solving meanwhile), K DEM steps, and the answer (``orchestrator.dem.liggghts.exchange``). A
+restart reads a deck that continues from a restart file and starts counting at fluid step N0.
+Every M fluid steps and after the last one it writes the LIGGGHTS restart file
+``dem-<n>.restart`` (before the answer of that step, so the file is complete when the coupler
+sees the answer) for the coupler's checkpoint. It stops cleanly on the coupler's stop file,
+and exits with a message in log.liggghts when the coupler is gone. A drag that is not finite
+is not applied: the answer reports it and the coupler stops the run. On any exit it writes
+``profile.liggghts.json``: where its fluid steps went (waiting, reading, the drag, LIGGGHTS'
+own steps, the particle side's work, writing the answer).
 """
 
 from __future__ import annotations
@@ -31,9 +38,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ...coupling.particle_side import ParticleSide, StepReply
 from ...exchange.profile import StepProfile
+from ...gas.mesh import block_mesh
 from ...process import pid_alive
 from ...rundir import RunDir
+from ...scene import scene_from_dict
 from .deck import DECK_FILE
 from .exchange import DemExchange, restart_file_name
 from .library import LiggghtsLibrary
@@ -103,32 +113,20 @@ def _run(args: argparse.Namespace, ex: DemExchange, prof: StepProfile, ranks: Se
     n0 = lmp.natoms
     dt = lmp.dt_s
     k = args.steps_per_exchange
-
-    def state(step: int) -> None:
-        with prof.phase("extract"):
-            rows = np.hstack([lmp.per_atom("x"), lmp.per_atom("v")])
-            xv = ranks.gather_rows(lmp.ids(), rows, n0)
-            bad = 0
-            if ranks.root:
-                finite = np.isfinite(xv).all(1)
-                bad = 0 if finite.all() else int(np.nonzero(~finite)[0][0]) + 1
-            bad = ranks.decide(bad)
-            if bad:
-                raise FloatingPointError(f"particle {bad} has a non-finite position or velocity at DEM step {lmp.timestep}")
-        with prof.phase("write"):
-            if ranks.root:
-                ex.write_state(step, sorted_ids, xv[:, :3], xv[:, 3:], time=lmp.timestep * dt)
-
     if not _ids_one_to_n(ranks, lmp.ids(), n0):
         return fail(EXIT_INVARIANT, f"particle ids must be 1..{n0} (the deck's data file numbers them so)")
-    sorted_ids = np.arange(1, n0 + 1)
-    try:
-        state(args.first_exchange)
-    except FloatingPointError as exc:
-        return fail(EXIT_INVARIANT, str(exc))
+    setup = ranks.bcast_object(ex.read_setup() if ranks.root else None)
+    scene = scene_from_dict(setup["scene"])
+    mesh = block_mesh(scene)
+    side = ParticleSide(scene, mesh, setup["speed_bound_m_s"], reduce=ranks.allreduce_sum,
+                        combine=ranks.combine_census)
+    concurrent = scene.coupling.schedule == "concurrent"
+    cells = mesh.n_cells
     every = args.thermo_every or k
     ck = args.checkpoint_every
-    for n in range(args.first_exchange + 1, args.exchanges + 1):
+
+    def gas(n: int):
+        """Rank 0 waits for the gas velocity of step n; every rank gets it, or the outcome."""
         path = ex.to_dem(n)
         outcome = GO
         if ranks.root:
@@ -136,33 +134,68 @@ def _run(args: argparse.Namespace, ex: DemExchange, prof: StepProfile, ranks: Se
                 waited = ex.wait(path, args.timeout, lambda: pid_alive(args.coupler_pid) and not ex.stop_file.exists())
             outcome = STOP if ex.stop_file.exists() and not path.exists() else OUTCOMES[waited]
         outcome = ranks.decide(outcome)
+        if outcome != GO:
+            return outcome, None
+        with prof.phase("read"):
+            return GO, ranks.bcast_array(ex.read_gas(n, cells) if ranks.root else None, (cells, 3))
+
+    def ended(outcome: int, n: int) -> int:
         if outcome == STOP:
             lmp.set_logging(True)
             lmp.command(f'print "sandstorm coupled worker: stop requested after fluid step {n - 1}"')
             lmp.close()
             return 0
-        if outcome != GO:
-            reason = "the coupler process is gone" if outcome == DEAD else f"no forces within {args.timeout:g} s"
-            return fail(EXIT_PEER_GONE, f"{reason} (waiting for {path.name})")
-        with prof.phase("read"):
-            force = ranks.bcast_array(ex.read_forces(n, n0) if ranks.root else None, (n0, 3))
-        with prof.phase("set_force"):
-            ids = lmp.ids()
-            ext = lmp.external_force()
-            ext[:, :] = force[ids - 1]
+        reason = "the coupler process is gone" if outcome == DEAD else f"no gas velocity within {args.timeout:g} s"
+        return fail(EXIT_PEER_GONE, f"{reason} (waiting for {ex.to_dem(n).name})")
+
+    def drag(n: int, u: np.ndarray) -> bool:
+        """This rank's particles get the drag of step n; False on every rank if one is not finite."""
+        with prof.phase("drag"):
+            force = side.force(n, u)
+            ok = ranks.all_true(side.forces_finite())
+        if ok:
+            with prof.phase("set_force"):
+                lmp.external_force()[:, :] = force
+        return ok
+
+    def advance(n: int) -> None:
         start = lmp.timestep
         lmp.set_logging((start + k) // every != start // every)
         with prof.phase("solve"):
             lmp.command(f"run {k} pre no post no")
-        if lmp.natoms != n0:
-            return fail(EXIT_INVARIANT, f"particles lost: {n0} at start, {lmp.natoms} after DEM step {lmp.timestep}")
         if ck >= 0 and (n == args.exchanges or (ck and n % ck == 0)):
             with prof.phase("restart_file"):
                 lmp.command(f"write_restart {restart_file_name(n)}")
-        try:
-            state(n)
-        except FloatingPointError as exc:
-            return fail(EXIT_INVARIANT, str(exc))
+
+    def reply(n: int, u: np.ndarray) -> None:
+        """The census of the state now, the drag just received and the next feed, to the coupler."""
+        with prof.phase("particle_side"):
+            ids, x, v = lmp.ids(), lmp.per_atom("x").copy(), lmp.per_atom("v").copy()
+            census = side.census(ids, x, v)
+            force_cells = side.force_cells()
+            feed = side.prepare(x, v, u)
+        with prof.phase("write"):
+            if ranks.root:
+                ex.write_reply(StepReply(n, feed, force_cells, census), time=lmp.timestep * dt)
+
+    outcome, u = gas(args.first_exchange)
+    if outcome != GO:
+        return ended(outcome, args.first_exchange + 1)
+    reply(args.first_exchange, u)
+    for n in range(args.first_exchange + 1, args.exchanges + 1):
+        if concurrent:  # the drag from the gas velocity the feed was prepared with; the gas solves meanwhile
+            if drag(n, u):
+                advance(n)
+            outcome, u = gas(n)
+            if outcome != GO:
+                return ended(outcome, n)
+        else:
+            outcome, u = gas(n)
+            if outcome != GO:
+                return ended(outcome, n)
+            if drag(n, u):
+                advance(n)
+        reply(n, u)
         prof.steps += 1
     lmp.set_logging(True)
     lmp.command(f'print "sandstorm coupled worker: finished {args.exchanges} fluid steps"')
