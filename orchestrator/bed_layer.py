@@ -34,9 +34,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
 from typing import Optional
 
 import numpy as np
+
+from . import layer_cache
 
 STOP_DISCARDS_PER_COLUMN = 20
 """Consecutive discarded grains, per grain column of the layer, that end the deposition."""
@@ -138,6 +141,14 @@ def scene_layer(scene) -> Optional[RoughLayer]:
 @lru_cache(maxsize=16)
 def generate_layer(length_x_m: float, depth_z_m: Optional[float], thickness_m: float, diameter_m: float,
                    seed: int) -> RoughLayer:
+    """The layer of :func:`deposit_layer`, kept in memory and, when it was slow to make, on disk
+    (``orchestrator.layer_cache``)."""
+    params = (length_x_m, depth_z_m, thickness_m, diameter_m, seed)
+    return _from_arrays(params, layer_cache.cached(params, Path(__file__), lambda: _to_arrays(deposit_layer(*params))))
+
+
+def deposit_layer(length_x_m: float, depth_z_m: Optional[float], thickness_m: float, diameter_m: float,
+                  seed: int) -> RoughLayer:
     """Deposit the layer: periodic x (and z when ``depth_z_m`` is given; None is 2D), floor at
     y = 0, every grain wholly below ``thickness_m``."""
     dep = _Deposition(length_x_m, depth_z_m, thickness_m, diameter_m, seed)
@@ -146,6 +157,17 @@ def generate_layer(length_x_m: float, depth_z_m: Optional[float], thickness_m: f
     pos.setflags(write=False)
     return RoughLayer(pos, length_x_m, depth_z_m, thickness_m, diameter_m, dep.attempts, dep.discarded,
                       dep.given_up)
+
+
+def _to_arrays(layer: RoughLayer) -> dict:
+    return {"position_m": layer.position_m, "counts": np.array([layer.attempts, layer.discarded, layer.given_up])}
+
+
+def _from_arrays(params: tuple, arrays: dict) -> RoughLayer:
+    pos = np.array(arrays["position_m"], dtype=float)
+    pos.setflags(write=False)
+    attempts, discarded, given_up = (int(v) for v in arrays["counts"])
+    return RoughLayer(pos, *params[:4], attempts, discarded, given_up)
 
 
 MOBILE_SEED_STREAM = 0x0B0E

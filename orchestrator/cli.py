@@ -242,30 +242,28 @@ def validate(
     raise typer.Exit(validate_main(sweep, onset, grid, out))
 
 
-@app.command()
+BENCHES = {
+    "dem": "reference vs LIGGGHTS per particle-step",
+    "coupling": "coupled run vs DEM alone and gas alone (--seed-size, --steps N, --out FILE.json)",
+    "effects": "the quickstart with each optional effect switched",
+    "scaling": "a coupled run on 1, 2, ... DEM and gas ranks (--scene S, --seed-size, --steps N,"
+               " --dem-ranks 1,2, --gas-ranks 1,2, --out FILE.json)",
+}
+
+
+@app.command(context_settings={"allow_extra_args": True, "ignore_unknown_options": True})
 def bench(
-    what: str = typer.Argument("dem", help="dem: reference vs LIGGGHTS per particle-step;"
-                               " coupling: coupled run vs DEM alone and gas alone;"
-                               " effects: the quickstart with each optional effect switched"),
-    seed_size: bool = typer.Option(False, "--seed-size", help="coupling: also an 11,000-particle seed bed"),
+    ctx: typer.Context,
+    what: str = typer.Argument("dem", help="; ".join(f"{k}: {v}" for k, v in BENCHES.items())),
 ) -> None:
-    """Benchmarks that print ratios measured in one run."""
+    """Benchmarks that print ratios measured in one run; options after WHAT go to that benchmark."""
+    if what not in BENCHES:
+        typer.echo(f"error: bench {what!r} unknown; allowed: {', '.join(BENCHES)}", err=True)
+        raise typer.Exit(2)
+    import importlib
+
     try:
-        if what == "dem":
-            from .bench.dem import main as bench_main
-
-            bench_main([])
-        elif what == "coupling":
-            from .bench.coupling import main as bench_main
-
-            bench_main(["--seed-size"] if seed_size else [])
-        elif what == "effects":
-            from .bench.effects import main as bench_main
-
-            bench_main([])
-        else:
-            typer.echo(f"error: bench {what!r} unknown; allowed: dem, coupling, effects", err=True)
-            raise typer.Exit(2)
+        raise typer.Exit(importlib.import_module(f"orchestrator.bench.{what}").main(list(ctx.args)) or 0)
     except SandstormError as exc:
         _fail(exc)
 

@@ -177,3 +177,26 @@ def test_particle_side_on_two_ranks_matches_one_rank(tmp_path, mpirun, liggghts_
         assert b.census.sum_vx_m_s == pytest.approx(a.census.sum_vx_m_s, rel=1e-9, abs=1e-12)
         assert b.census.fastest_id == a.census.fastest_id
     assert np.abs(one[1].force_cells).max() > 0  # the grains did feel the drag
+
+
+def test_restart_on_another_number_of_dem_ranks(tmp_path, mpirun, liggghts_binary):
+    """A checkpoint written on 2 LIGGGHTS ranks continues on 1 (LIGGGHTS restart files hold the
+    atoms, not the decomposition): the same trajectory as the uninterrupted serial run, within the
+    round-off a restart allows (tests/coupling/test_restart.py)."""
+    from orchestrator.coupling.coupler import run_coupled
+
+    from .coupling.test_restart import BREAK_S, END_S, frames, resting_start
+
+    whole, broken = tmp_path / "whole", tmp_path / "broken"
+    whole.mkdir()
+    broken.mkdir()
+    r_whole = run_coupled(resting_start(END_S), whole, "liggghts")
+    run_coupled(resting_start(BREAK_S), broken, "liggghts", dem_ranks=2)
+    assert "2 by 1 by 1 MPI processor grid" in (broken / "log.liggghts").read_text()
+    r_broken = run_coupled(resting_start(END_S), broken, "liggghts", restart=True, dem_ranks=1)
+    a, b = frames(whole), frames(broken)
+    assert sorted(a) == sorted(b) and len(a) >= 5
+    d = resting_start(END_S).particles.diameter_m
+    for step in a:
+        assert np.abs(a[step].position_m - b[step].position_m).max() <= 1e-3 * d, step
+    assert r_broken.transport[-1, 1] == pytest.approx(r_whole.transport[-1, 1], rel=1e-3, abs=1e-9)

@@ -17,7 +17,7 @@ import pytest
 from scipy.optimize import nnls
 from typer.testing import CliRunner
 
-from orchestrator.bed_layer import generate_layer, scene_layer
+from orchestrator.bed_layer import deposit_layer, generate_layer, scene_layer
 from orchestrator.cli import app
 from orchestrator.dem.liggghts.deck import render_data_file, render_deck
 from orchestrator.dem.reference import ReferenceDem
@@ -136,7 +136,7 @@ def test_3d_layer_is_a_dense_non_overlapping_packing():
 
 
 def test_layer_is_deterministic_for_a_seed():
-    uncached = generate_layer.__wrapped__
+    uncached = deposit_layer
     a = uncached(0.01, None, 0.001, D, 5).position_m
     b = uncached(0.01, None, 0.001, D, 5).position_m
     c = uncached(0.01, None, 0.001, D, 6).position_m
@@ -368,3 +368,21 @@ def test_coupled_run_keeps_the_layer_frozen_under_the_wind(liggghts_binary, dem,
         assert np.array_equal(f.position_m[state.frozen], state.position_m[state.frozen].astype(np.float32))
         assert np.all(f.velocity_m_s[state.frozen] == 0)
     assert np.any(frames[-1].velocity_m_s[~state.frozen, 0] != 0)
+
+
+def test_a_slow_layer_is_kept_on_disk(tmp_path, monkeypatch):
+    """A stored layer comes back bit for bit; a damaged file is deposited again."""
+    from orchestrator import layer_cache
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.setattr(layer_cache, "STORE_AFTER_S", 0.0)
+    params = (0.008, None, 0.001, D, 11)
+    made = generate_layer.__wrapped__(*params)
+    files = list((tmp_path / "sandstorm" / "layers").glob("*.npz"))
+    assert len(files) == 1
+    again = generate_layer.__wrapped__(*params)
+    np.testing.assert_array_equal(again.position_m, made.position_m)
+    assert (again.attempts, again.discarded) == (made.attempts, made.discarded)
+    np.testing.assert_array_equal(made.position_m, deposit_layer(*params).position_m)
+    files[0].write_bytes(b"not a layer")
+    np.testing.assert_array_equal(generate_layer.__wrapped__(*params).position_m, made.position_m)
