@@ -153,6 +153,7 @@ def test_particle_side_on_two_ranks_matches_one_rank(tmp_path, mpirun, liggghts_
     reduced over 2 ranks equal one rank's to round-off (the order of the sums differs: not
     bitwise), in a state before the first DEM step and over 3 steps after it."""
     from orchestrator.gas.mesh import block_mesh
+    from orchestrator.placement import particle_total
     from orchestrator.scene import scene_from_dict
 
     scene = scene_from_dict(quick_coupled())
@@ -165,7 +166,7 @@ def test_particle_side_on_two_ranks_matches_one_rank(tmp_path, mpirun, liggghts_
     two = _answers(scene, tmp_path / "two", 2, u, 3)
     assert (tmp_path / "two" / "log.liggghts").read_text().count("2 by 1 by 1 MPI processor grid") == 1
     for a, b in zip(one, two):
-        assert a.step == b.step and a.census.count == b.census.count == scene.particles.count
+        assert a.step == b.step and a.census.count == b.census.count == particle_total(scene)
         for name in ("solid_volume", "ksl", "source"):
             x1, x2 = getattr(a.feed, name), getattr(b.feed, name)
             assert np.abs(x1).max() > 0
