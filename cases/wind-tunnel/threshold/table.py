@@ -1,0 +1,96 @@
+"""The table of the threshold runs (docs/validation/wind-tunnel.md, section 8; docs/validation/threshold.csv).
+
+    .venv/bin/python cases/wind-tunnel/threshold/table.py RUN_DIR:VARIANT:COMMAND ... > docs/validation/threshold.csv
+
+Each RUN_DIR is a finished `sandstorm run` directory (transport.csv, run.json, post/*.vtp). Per run:
+- Q at 0.5, 1.0, 1.5 and 2.0 s: transport.csv averaged over +-0.05 s around the time (clipped to the run);
+- Q over 1-2 s: its mean; the Q of the last 0.25 s over that of 1.0-1.25 s (decay);
+- the highest grain above the bed surface in the snapshots of 1-2 s (orchestrator.bed's surface), and the
+  fastest grain speed at the last snapshot;
+- sustained: Q over 1-2 s > 1e-3 kg/m/s and the last 0.25 s above 1e-3 kg/m/s too (not decaying to zero).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from orchestrator.bed import measure_bed
+from orchestrator.output.particles import particle_files, read_particles
+from orchestrator.scene import scene_from_dict
+
+TIMES = (0.5, 1.0, 1.5, 2.0)
+HALF = 0.05
+SUSTAINED = 1e-3
+
+
+def q_at(t, q, at):
+    sel = (t >= at - HALF) & (t <= at + HALF)
+    return float(q[sel].mean()) if sel.any() else float("nan")
+
+
+def row(run_dir: Path, variant: str, command: str) -> dict:
+    info = json.loads((run_dir / "run.json").read_text())
+    scene = scene_from_dict(info["scene"])
+    data = np.loadtxt(run_dir / "transport.csv", delimiter=",", skiprows=1)
+    t, q = data[:, 0], data[:, 1]
+    end = float(t[-1])
+    win = (t >= 1.0) & (t <= 2.0)
+    last = t >= end - 0.25
+    early = (t >= 1.0) & (t <= 1.25)
+    dt = scene.time.dem_dt_s
+    highest, fastest_end = 0.0, float("nan")
+    files = particle_files(run_dir)
+    for step, path in files:
+        if step * dt < 1.0 - 1e-9:
+            continue
+        frame = read_particles(path, step)
+        mobile = frame.types != 2
+        h = frame.position_m[mobile, 1] - measure_bed(scene, frame).surface_height_m
+        highest = max(highest, float(h.max()))
+    if files:
+        step, path = files[-1]
+        frame = read_particles(path, step)
+        fastest_end = float(np.linalg.norm(frame.velocity_m_s, axis=1).max())
+    q12 = float(q[win].mean())
+    q_last = float(q[last].mean())
+    summary = json.loads((run_dir / "summary.json").read_text()) if (run_dir / "summary.json").exists() else {}
+    out = {
+        "variant": variant,
+        "u_star_m_s": scene.gas.friction_velocity_m_s,
+        "youngs_modulus_pa": scene.contact.youngs_modulus_pa,
+        "restitution": scene.contact.restitution,
+        "mixing_length": scene.gas.mixing_length,
+        "length_x_m": scene.domain.length_x_m,
+        "fluid_dt_s": scene.coupling.fluid_dt_s,
+        "dem_dt_s": scene.time.dem_dt_s,
+        "simulated_s": round(end, 4),
+    }
+    for at in TIMES:
+        out[f"q_{at:.1f}s_kg_m_s"] = f"{q_at(t, q, at):.3g}"
+    out["q_mean_1_2s_kg_m_s"] = f"{q12:.3g}"
+    out["q_last_0.25s_over_q_1_1.25s"] = f"{q_last / q[early].mean():.3g}" if q[early].mean() > 0 else "nan"
+    out["highest_grain_1_2s_mm"] = f"{highest * 1e3:.2f}"
+    out["fastest_grain_end_m_s"] = f"{fastest_end:.3g}"
+    out["sustained"] = "yes" if (q12 > SUSTAINED and q_last > SUSTAINED) else "no"
+    out["wall_s"] = round(summary["wall_time_s"]) if "wall_time_s" in summary else ""
+    out["command"] = command
+    return out
+
+
+def main(args: list[str]) -> None:
+    rows = []
+    for a in args:
+        run_dir, variant, command = a.split(":", 2)
+        rows.append(row(Path(run_dir), variant, command))
+    w = csv.DictWriter(sys.stdout, fieldnames=list(rows[0]), lineterminator="\n")
+    w.writeheader()
+    w.writerows(rows)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
