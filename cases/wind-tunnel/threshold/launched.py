@@ -1,0 +1,80 @@
+"""Write a "launched" start: the bed at rest from a finished run, a few of its top grains launched.
+
+    .venv/bin/python cases/wind-tunnel/threshold/launched.py RUN_DIR OUT.toml [N] [UX] [UY]
+
+The scene is RUN_DIR's (run.json) with placement = "explicit": the mobile grains where they are in
+the last snapshot (velocities zero), except the N highest (default 30, 5 %), which start with
+(UX, UY) m/s (default 1.0, 0.6: a hop 18 mm high, like a saltating grain leaving the bed).
+The rough layer is regenerated from the same seed, so it is the same frozen layer. The air starts
+from the closure's log law as in cloud.toml. Without the cloud the air keeps its momentum: this
+tests whether saltation, once some grains fly, sustains itself at the scene's u*.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+from orchestrator.output.particles import particle_files, read_particles
+from orchestrator.scene import scene_from_dict
+from orchestrator.scene.tomlfile import scene_toml
+
+
+def main(run_dir: Path, out: Path, n: int = 30, ux: float = 1.0, uy: float = 0.6) -> None:
+    info = json.loads((run_dir / "run.json").read_text())
+    scene = info["scene"]
+    step, path = particle_files(run_dir)[-1]
+    frame = read_particles(path, step)
+    mobile = frame.types != 2
+    pos = frame.position_m[mobile].copy()
+    # the scene check wants every mobile grain at least one radius above the layer's cap
+    # (bed.rough_layer_m + r); grains at rest sit lower, in the layer's hollows: lift the whole bed
+    r = 0.5 * scene["particles"]["diameter_m"]
+    lift = max(0.0, scene["bed"]["rough_layer_m"] + r - float(pos[:, 1].min())) + 1e-6
+    pos[:, 1] += lift
+    vmax = float(np.linalg.norm(frame.velocity_m_s[mobile], axis=1).max())
+    top = set(np.argsort(pos[:, 1])[-n:].tolist())
+    explicit = []
+    for i, p in enumerate(pos):
+        v = [ux, uy, 0.0] if i in top else [0.0, 0.0, 0.0]
+        explicit.append({"position_m": [float(p[0]), float(p[1]), float(p[2])], "velocity_m_s": v})
+    part = scene["particles"]
+    for k in ("fill_y_min_m", "fill_y_max_m"):
+        part.pop(k, None)
+    part["placement"] = "explicit"
+    part["count"] = len(explicit)
+    part["explicit"] = explicit
+    t_snap = step * scene["time"]["dem_dt_s"]
+    name = Path(out).stem
+    scene["name"] = f"threshold-{name}"
+    scene["description"] = (f"the bed at rest of {run_dir} at {t_snap:.2f} s, its {n} highest grains launched"
+                            f" at ({ux}, {uy}) m/s; u* = {scene['gas']['friction_velocity_m_s']} m/s")
+    clean = _drop_none(scene)
+    header = (
+        "Issue 15 (docs/validation/wind-tunnel.md, section 8): a launched start instead of the falling cloud.\n"
+        f"Written by cases/wind-tunnel/threshold/launched.py from {run_dir} (snapshot at {t_snap:.2f} s, the\n"
+        f"fastest grain then {vmax:.2g} m/s): the {len(explicit)} mobile grains of that bed at rest, the {n} highest\n"
+        f"launched at ({ux}, {uy}) m/s; the bed lifted by {lift * 1e3:.3f} mm (the check wants every grain one\n"
+        "radius above the rough layer's cap; it settles back within the first hundredths of a second).\n"
+        "Why: the cloud (600 grains, 25 times the air column's mass) drains the air near the bed while it lands;\n"
+        "here the air starts undisturbed (the log law, as in cloud.toml)\n"
+        "and only a few grains fly: does saltation sustain itself at this u*?\n"
+        "\n"
+        f"    sandstorm run {out} --out runs/{name}\n"
+    )
+    Path(out).write_text(scene_toml(scene_from_dict(clean, source=str(out)), header))
+
+
+def _drop_none(d):
+    if isinstance(d, dict):
+        return {k: _drop_none(v) for k, v in d.items() if v is not None}
+    if isinstance(d, list):
+        return [_drop_none(v) for v in d]
+    return d
+
+
+if __name__ == "__main__":
+    a = sys.argv[1:]
+    main(Path(a[0]), Path(a[1]), *(int(a[2]),) if len(a) > 2 else (), *(float(x) for x in a[3:5]))
