@@ -1,11 +1,17 @@
 """Write a "launched" start: the bed at rest from a finished run, a few of its top grains launched.
 
-    .venv/bin/python cases/wind-tunnel/threshold/launched.py RUN_DIR OUT.toml [N] [UX] [UY]
+    .venv/bin/python cases/wind-tunnel/threshold/launched.py [--lift] RUN_DIR OUT.toml [N] [UX] [UY] [USTAR]
 
 The scene is RUN_DIR's (run.json) with placement = "explicit": the mobile grains where they are in
 the last snapshot (velocities zero), except the N highest (default 30, 5 %), which start with
-(UX, UY) m/s (default 1.0, 0.6: a hop 18 mm high, like a saltating grain leaving the bed).
-The rough layer is regenerated from the same seed, so it is the same frozen layer. The air starts
+(UX, UY) m/s (default 1.0, 0.6: a hop 18 mm high, like a saltating grain leaving the bed); USTAR replaces
+the run's gas.friction_velocity_m_s.
+Default: every grain of the snapshot is written (the rough layer's frozen grains too) and
+bed.frozen_below_m (between the highest frozen centre and the lowest mobile one) freezes the layer's
+grains again, so the bed is exactly the snapshot's. With --lift: only the mobile grains, the rough
+layer regenerated from the same seed, and the whole mobile bed lifted so that every grain is one
+radius above the layer's cap (the scene check's rule for rough_layer_m); the lifted bed falls back
+and its top grains meet the log-law wind 0.3 mm higher than at rest: a burst, not a gentle start. The air starts
 from the closure's log law as in cloud.toml. Without the cloud the air keeps its momentum: this
 tests whether saltation, once some grains fly, sustains itself at the scene's u*.
 """
@@ -22,20 +28,38 @@ from orchestrator.scene import scene_from_dict
 from orchestrator.scene.tomlfile import scene_toml
 
 
-def main(run_dir: Path, out: Path, n: int = 30, ux: float = 1.0, uy: float = 0.6) -> None:
+def main(run_dir: Path, out: Path, n: int = 30, ux: float = 1.0, uy: float = 0.6, ustar: float | None = None,
+         lift_mode: bool = False) -> None:
     info = json.loads((run_dir / "run.json").read_text())
     scene = info["scene"]
+    if ustar is not None:
+        scene["gas"]["friction_velocity_m_s"] = ustar
     step, path = particle_files(run_dir)[-1]
     frame = read_particles(path, step)
     mobile = frame.types != 2
-    pos = frame.position_m[mobile].copy()
-    # the scene check wants every mobile grain at least one radius above the layer's cap
-    # (bed.rough_layer_m + r); grains at rest sit lower, in the layer's hollows: lift the whole bed
-    r = 0.5 * scene["particles"]["diameter_m"]
-    lift = max(0.0, scene["bed"]["rough_layer_m"] + r - float(pos[:, 1].min())) + 1e-6
-    pos[:, 1] += lift
     vmax = float(np.linalg.norm(frame.velocity_m_s[mobile], axis=1).max())
-    top = set(np.argsort(pos[:, 1])[-n:].tolist())
+    if lift_mode:
+        pos = frame.position_m[mobile].copy()
+        # the scene check wants every mobile grain at least one radius above the layer's cap
+        # (bed.rough_layer_m + r); grains at rest sit lower, in the layer's hollows: lift the whole bed
+        r = 0.5 * scene["particles"]["diameter_m"]
+        lift = max(0.0, scene["bed"]["rough_layer_m"] + r - float(pos[:, 1].min())) + 1e-6
+        pos[:, 1] += lift
+        how = (f"the bed lifted by {lift * 1e3:.3f} mm (the check wants every grain one\n"
+               "radius above the rough layer's cap; it settles back within the first hundredths of a second).\n")
+        candidates = np.arange(len(pos))
+    else:
+        pos = frame.position_m.copy()
+        y_frozen = float(frame.position_m[~mobile, 1].max())
+        y_mobile = float(frame.position_m[mobile, 1].min())
+        if y_mobile <= y_frozen:
+            raise SystemExit(f"no gap between the frozen ({y_frozen}) and the mobile grains ({y_mobile}): use --lift")
+        frozen_below = 0.5 * (y_frozen + y_mobile)
+        scene["bed"] = {"frozen_below_m": frozen_below}
+        how = (f"the rough layer's {int((~mobile).sum())} grains written too and frozen by bed.frozen_below_m =\n"
+               f"{frozen_below:.4g} m (its highest centre {y_frozen:.4g}, the lowest mobile one {y_mobile:.4g} m): the bed exactly as at rest.\n")
+        candidates = np.nonzero(mobile)[0]
+    top = set(candidates[np.argsort(pos[candidates, 1])[-n:]].tolist())
     explicit = []
     for i, p in enumerate(pos):
         v = [ux, uy, 0.0] if i in top else [0.0, 0.0, 0.0]
@@ -55,9 +79,8 @@ def main(run_dir: Path, out: Path, n: int = 30, ux: float = 1.0, uy: float = 0.6
     header = (
         "Issue 15 (docs/validation/wind-tunnel.md, section 8): a launched start instead of the falling cloud.\n"
         f"Written by cases/wind-tunnel/threshold/launched.py from {run_dir} (snapshot at {t_snap:.2f} s, the\n"
-        f"fastest grain then {vmax:.2g} m/s): the {len(explicit)} mobile grains of that bed at rest, the {n} highest\n"
-        f"launched at ({ux}, {uy}) m/s; the bed lifted by {lift * 1e3:.3f} mm (the check wants every grain one\n"
-        "radius above the rough layer's cap; it settles back within the first hundredths of a second).\n"
+        f"fastest grain then {vmax:.2g} m/s): the {int(mobile.sum())} mobile grains of that bed at rest, the {n} highest\n"
+        f"launched at ({ux}, {uy}) m/s; " + how +
         "Why: the cloud (600 grains, 25 times the air column's mass) drains the air near the bed while it lands;\n"
         "here the air starts undisturbed (the log law, as in cloud.toml)\n"
         "and only a few grains fly: does saltation sustain itself at this u*?\n"
@@ -77,4 +100,6 @@ def _drop_none(d):
 
 if __name__ == "__main__":
     a = sys.argv[1:]
-    main(Path(a[0]), Path(a[1]), *(int(a[2]),) if len(a) > 2 else (), *(float(x) for x in a[3:5]))
+    lift_mode = "--lift" in a
+    a = [x for x in a if x != "--lift"]
+    main(Path(a[0]), Path(a[1]), *(int(a[2]),) if len(a) > 2 else (), *(float(x) for x in a[3:6]), lift_mode=lift_mode)

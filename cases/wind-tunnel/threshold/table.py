@@ -7,7 +7,10 @@ Each RUN_DIR is a finished `sandstorm run` directory (transport.csv, run.json, p
 - Q over 1-2 s: its mean; the Q of the last 0.25 s over that of 1.0-1.25 s (decay);
 - the highest grain above the bed surface in the snapshots of 1-2 s (orchestrator.bed's surface), and the
   fastest grain speed at the last snapshot;
-- sustained: Q over 1-2 s > 1e-3 kg/m/s and the last 0.25 s above 1e-3 kg/m/s too (not decaying to zero).
+- sustained: Q over 1-2 s > 1e-3 kg/m/s and the last 0.25 s above 1e-3 kg/m/s too (not decaying to zero);
+- at_rest_from_s: the time after which |Q| stays below 1e-6 kg/m/s to the end of the run (a run at rest
+  was stopped early to save time: then the highest grain is over the last 0.3 s, and the 1-2 s columns
+  are empty).
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from orchestrator.scene import scene_from_dict
 TIMES = (0.5, 1.0, 1.5, 2.0)
 HALF = 0.05
 SUSTAINED = 1e-3
+REST = 1e-6
 
 
 def q_at(t, q, at):
@@ -40,13 +44,16 @@ def row(run_dir: Path, variant: str, command: str) -> dict:
     t, q = data[:, 0], data[:, 1]
     end = float(t[-1])
     win = (t >= 1.0) & (t <= 2.0)
+    moving = np.nonzero(np.abs(q) >= REST)[0]
+    rest_from = float(t[moving[-1] + 1]) if moving.size and moving[-1] + 1 < t.size else (0.0 if not moving.size else float("nan"))
+    h_from = 1.0 if end >= 2.0 - 1e-6 else end - 0.3
     last = t >= end - 0.25
     early = (t >= 1.0) & (t <= 1.25)
     dt = scene.time.dem_dt_s
     highest, fastest_end = 0.0, float("nan")
     files = particle_files(run_dir)
     for step, path in files:
-        if step * dt < 1.0 - 1e-9:
+        if step * dt < h_from - 1e-9:
             continue
         frame = read_particles(path, step)
         mobile = frame.types != 2
@@ -56,7 +63,7 @@ def row(run_dir: Path, variant: str, command: str) -> dict:
         step, path = files[-1]
         frame = read_particles(path, step)
         fastest_end = float(np.linalg.norm(frame.velocity_m_s, axis=1).max())
-    q12 = float(q[win].mean())
+    q12 = float(q[win].mean()) if end >= 2.0 - 1e-6 else float("nan")
     q_last = float(q[last].mean())
     summary = json.loads((run_dir / "summary.json").read_text()) if (run_dir / "summary.json").exists() else {}
     out = {
@@ -71,12 +78,15 @@ def row(run_dir: Path, variant: str, command: str) -> dict:
         "simulated_s": round(end, 4),
     }
     for at in TIMES:
-        out[f"q_{at:.1f}s_kg_m_s"] = f"{q_at(t, q, at):.3g}"
-    out["q_mean_1_2s_kg_m_s"] = f"{q12:.3g}"
-    out["q_last_0.25s_over_q_1_1.25s"] = f"{q_last / q[early].mean():.3g}" if q[early].mean() > 0 else "nan"
-    out["highest_grain_1_2s_mm"] = f"{highest * 1e3:.2f}"
+        out[f"q_{at:.1f}s_kg_m_s"] = f"{q_at(t, q, at):.3g}" if at <= end + 1e-6 else ""
+    out["q_mean_1_2s_kg_m_s"] = f"{q12:.3g}" if np.isfinite(q12) else ""
+    out["q_last_0.25s_kg_m_s"] = f"{q_last:.3g}"
+    out["at_rest_from_s"] = f"{rest_from:.2f}" if np.isfinite(rest_from) else ""
+    out["highest_grain_mm"] = f"{highest * 1e3:.2f}"
+    out["highest_grain_window_s"] = f"{h_from:.2f}-{end:.2f}"
     out["fastest_grain_end_m_s"] = f"{fastest_end:.3g}"
     out["sustained"] = "yes" if (q12 > SUSTAINED and q_last > SUSTAINED) else "no"
+    out["stopped_early"] = "yes" if end < 2.0 - 1e-6 else "no"
     out["wall_s"] = round(summary["wall_time_s"]) if "wall_time_s" in summary else ""
     out["command"] = command
     return out
