@@ -75,6 +75,9 @@ def main(run_dir: Path, out: Path, n: int = 30, ux: float = 1.0, uy: float = 0.6
     scene["name"] = f"threshold-{name}"
     scene["description"] = (f"the bed at rest of {run_dir} at {t_snap:.2f} s, its {n} highest grains launched"
                             f" at ({ux}, {uy}) m/s; u* = {scene['gas']['friction_velocity_m_s']} m/s")
+    d = scene["particles"]["diameter_m"]
+    mass = scene["particles"]["density_kg_m3"] * np.pi * d**3 / 6.0
+    area = scene["domain"]["length_x_m"] * d
     clean = _drop_none(scene)
     header = (
         "Issue 15 (docs/validation/wind-tunnel.md, section 8): a launched start instead of the falling cloud.\n"
@@ -83,7 +86,8 @@ def main(run_dir: Path, out: Path, n: int = 30, ux: float = 1.0, uy: float = 0.6
         f"launched at ({ux}, {uy}) m/s; " + how +
         "Why: the cloud (600 grains, 25 times the air column's mass) drains the air near the bed while it lands;\n"
         "here the air starts undisturbed (the log law, as in cloud.toml)\n"
-        "and only a few grains fly: does saltation sustain itself at this u*?\n"
+        f"and only a few grains fly ({n} grains: {n * mass / area:.3g} kg/m2 in the air, against Q / u_grain ~ 0.015-0.03\n"
+        "kg/m2 in steady saltation at u* = 0.4-0.5 m/s): does saltation sustain itself at this u*?\n"
         "\n"
         f"    sandstorm run {out} --out runs/{name}\n"
     )
