@@ -3,7 +3,7 @@
     .venv/bin/python cases/wind-tunnel/threshold/table.py RUN_DIR:VARIANT:COMMAND ... > docs/validation/threshold.csv
 
 Each RUN_DIR is a finished `sandstorm run` directory (transport.csv, run.json, post/*.vtp). Per run:
-- Q at 0.5, 1.0, 1.5 and 2.0 s: transport.csv averaged over +-0.05 s around the time (clipped to the run);
+- Q at 0.1, 0.2, 0.3, 0.5, 1.0, 1.5 and 2.0 s: transport.csv averaged over +-0.05 s around the time (clipped to the run);
 - Q over 1-2 s: its mean; the Q of the last 0.25 s over that of 1.0-1.25 s (decay);
 - the highest grain above the bed surface in the snapshots of 1-2 s (orchestrator.bed's surface), and the
   fastest grain speed at the last snapshot;
@@ -26,7 +26,7 @@ from orchestrator.bed import measure_bed
 from orchestrator.output.particles import particle_files, read_particles
 from orchestrator.scene import scene_from_dict
 
-TIMES = (0.5, 1.0, 1.5, 2.0)
+TIMES = (0.1, 0.2, 0.3, 0.5, 1.0, 1.5, 2.0)
 HALF = 0.05
 SUSTAINED = 1e-3
 REST = 1e-6
