@@ -46,7 +46,7 @@ def row(run_dir: Path, variant: str, command: str) -> dict:
     win = (t >= 1.0) & (t <= 2.0)
     moving = np.nonzero(np.abs(q) >= REST)[0]
     rest_from = float(t[moving[-1] + 1]) if moving.size and moving[-1] + 1 < t.size else (0.0 if not moving.size else float("nan"))
-    h_from = 1.0 if end >= 2.0 - 1e-6 else end - 0.3
+    h_from = 1.0 if end >= 2.0 - 1e-6 else max(0.0, end - 0.3)
     last = t >= end - 0.25
     early = (t >= 1.0) & (t <= 1.25)
     dt = scene.time.dem_dt_s
@@ -85,7 +85,10 @@ def row(run_dir: Path, variant: str, command: str) -> dict:
     out["highest_grain_mm"] = f"{highest * 1e3:.2f}"
     out["highest_grain_window_s"] = f"{h_from:.2f}-{end:.2f}"
     out["fastest_grain_end_m_s"] = f"{fastest_end:.3g}"
-    out["sustained"] = "yes" if (q12 > SUSTAINED and q_last > SUSTAINED) else "no"
+    if end >= 2.0 - 1e-6:
+        out["sustained"] = "yes" if (q12 > SUSTAINED and q_last > SUSTAINED) else "no"
+    else:
+        out["sustained"] = "no" if np.isfinite(rest_from) else "undecided"
     out["stopped_early"] = "yes" if end < 2.0 - 1e-6 else "no"
     out["wall_s"] = round(summary["wall_time_s"]) if "wall_time_s" in summary else ""
     out["command"] = command

@@ -1,0 +1,25 @@
+#!/bin/bash
+# The rows of docs/validation/threshold.csv, from the worktree root after the runs:
+#     bash cases/wind-tunnel/threshold/table.sh > docs/validation/threshold.csv
+cd "$(dirname "$0")/../../.."
+T=cases/wind-tunnel/threshold
+args=(
+"runs/threshold-0.4/reference/run:baseline (cloud.toml at u* = 0.4):sandstorm study $T/knobs-0.4.toml --out runs/threshold-0.4  # point reference"
+"runs/threshold-0.4/turbulence-mixing-length_solid-fraction/run:mixing length solid-fraction:same study; point turbulence-mixing-length_solid-fraction"
+"runs/threshold-0.4/stiffness_factor-10.0/run:modulus 5e8 Pa (dem_dt 6.3e-7 s):same study; point stiffness_factor-10.0"
+"runs/threshold-e0.6:restitution 0.6:sandstorm run $T/restitution-0.6.toml --out runs/threshold-e0.6"
+"runs/threshold-tall:box 0.3 m tall:sandstorm run $T/tall-0.3m.toml --out runs/threshold-tall"
+"runs/threshold-launched-lift-0.4:launched 30 grains (bed lifted 0.33 mm):sandstorm run $T/launched-lift-0.4.toml --out runs/threshold-launched-lift-0.4"
+"runs/threshold-launched30-0.4:launched 30 grains (bed as at rest):sandstorm run $T/launched30-0.4.toml --out runs/threshold-launched30-0.4"
+)
+for r in runs/threshold-dt4e-5 runs/threshold-length-0.1 runs/threshold-launched5-0.4 runs/threshold-launched5-0.5; do
+  [ -f $r/transport.csv ] || continue
+  case $r in
+    *launched5-0.4) args+=("$r:launched 5 grains:sandstorm run $T/launched5-0.4.toml --out $r");;
+    *launched5-0.5) args+=("$r:launched 5 grains:sandstorm run $T/launched5-0.5.toml --out $r");;
+    *launched5-0.3) args+=("$r:launched 5 grains:sandstorm run $T/launched5-0.3.toml --out $r");;
+    *length-0.1) args+=("$r:box 0.1 m long (2000 grains):sandstorm run $T/length-0.1m.toml --out $r");;
+    *dt4e-5) args+=("$r:fluid step 4e-5 s (25 DEM steps):sandstorm run $T/fluid-dt-4e-5.toml --out $r");;
+  esac
+done
+.venv/bin/python $T/table.py "${args[@]}"
