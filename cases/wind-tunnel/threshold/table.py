@@ -7,7 +7,8 @@ Each RUN_DIR is a finished `sandstorm run` directory (transport.csv, run.json, p
 - Q over 1-2 s: its mean; the Q of the last 0.25 s over that of 1.0-1.25 s (decay);
 - the highest grain above the bed surface in the snapshots of 1-2 s (orchestrator.bed's surface), and the
   fastest grain speed at the last snapshot;
-- sustained: Q over 1-2 s > 1e-3 kg/m/s and the last 0.25 s above 1e-3 kg/m/s too (not decaying to zero);
+- sustained: Q over 1-2 s > 1e-3 kg/m/s and the last 0.25 s above 1e-3 kg/m/s too, and the last 0.25 s at
+  least 0.3 times the Q of 1.0-1.25 s ("no (decaying)" when only that fails);
 - at_rest_from_s: the time after which |Q| stays below 1e-6 kg/m/s to the end of the run (a run at rest
   was stopped early to save time: then the highest grain is over the last 0.3 s, and the 1-2 s columns
   are empty).
@@ -30,6 +31,7 @@ TIMES = (0.1, 0.2, 0.3, 0.5, 1.0, 1.5, 2.0)
 HALF = 0.05
 SUSTAINED = 1e-3
 REST = 1e-6
+DECAYING = 0.3
 
 
 def q_at(t, q, at):
@@ -86,7 +88,13 @@ def row(run_dir: Path, variant: str, command: str) -> dict:
     out["highest_grain_window_s"] = f"{h_from:.2f}-{end:.2f}"
     out["fastest_grain_end_m_s"] = f"{fastest_end:.3g}"
     if end >= 2.0 - 1e-6:
-        out["sustained"] = "yes" if (q12 > SUSTAINED and q_last > SUSTAINED) else "no"
+        ratio = q_last / q[early].mean() if q[early].mean() > 0 else 0.0
+        if not (q12 > SUSTAINED and q_last > SUSTAINED):
+            out["sustained"] = "no"
+        elif ratio < DECAYING:
+            out["sustained"] = f"no (decaying: last 0.25 s {ratio:.2g} x 1.0-1.25 s)"
+        else:
+            out["sustained"] = "yes"
     else:
         out["sustained"] = "no" if np.isfinite(rest_from) else "undecided"
     out["stopped_early"] = "yes" if end < 2.0 - 1e-6 else "no"

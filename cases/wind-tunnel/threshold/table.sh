@@ -12,12 +12,13 @@ args=(
 "runs/threshold-launched-lift-0.4:launched 30 grains (bed lifted 0.33 mm):sandstorm run $T/launched-lift-0.4.toml --out runs/threshold-launched-lift-0.4"
 "runs/threshold-launched30-0.4:launched 30 grains (bed as at rest):sandstorm run $T/launched30-0.4.toml --out runs/threshold-launched30-0.4"
 )
-for r in runs/threshold-dt4e-5 runs/threshold-length-0.1 runs/threshold-launched5-0.4 runs/threshold-launched5-0.5; do
+for r in runs/threshold-dt4e-5 runs/threshold-length-0.1 runs/threshold-launched5-0.4 runs/threshold-launched5-0.5 runs/threshold-u0.45; do
   [ -f $r/transport.csv ] || continue
   case $r in
     *launched5-0.4) args+=("$r:launched 5 grains:sandstorm run $T/launched5-0.4.toml --out $r");;
     *launched5-0.5) args+=("$r:launched 5 grains:sandstorm run $T/launched5-0.5.toml --out $r");;
     *launched5-0.3) args+=("$r:launched 5 grains:sandstorm run $T/launched5-0.3.toml --out $r");;
+    *u0.45) args+=("$r:baseline at u* = 0.45:sandstorm run $T/baseline-0.45.toml --out $r");;
     *length-0.1) args+=("$r:box 0.1 m long (2000 grains):sandstorm run $T/length-0.1m.toml --out $r");;
     *dt4e-5) args+=("$r:fluid step 4e-5 s (25 DEM steps):sandstorm run $T/fluid-dt-4e-5.toml --out $r");;
   esac
