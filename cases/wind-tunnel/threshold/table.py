@@ -96,8 +96,9 @@ def row(run_dir: Path, variant: str, command: str) -> dict:
         else:
             out["sustained"] = "yes"
     else:
-        out["sustained"] = "no" if np.isfinite(rest_from) else "undecided"
-    out["stopped_early"] = "yes" if end < 2.0 - 1e-6 else "no"
+        running = (run_dir / "run.lock").exists() and not (run_dir / "failure.txt").exists()
+        out["sustained"] = "no" if np.isfinite(rest_from) else ("undecided (still running)" if running else "undecided")
+    out["stopped_early"] = ("running" if out["sustained"].endswith("running)") else "yes") if end < 2.0 - 1e-6 else "no"
     out["wall_s"] = round(summary["wall_time_s"]) if "wall_time_s" in summary else ""
     out["command"] = command
     return out
