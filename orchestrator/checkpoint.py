@@ -11,7 +11,10 @@
   the transport-rate rows so far, the running maxima).
 
 A coupled run's gas state is the OpenFOAM time directory ``gas/<time>``, written with 17
-significant digits so the restart reads back the very numbers the solver held.
+significant digits so the restart reads back the very numbers the solver held. It is always
+the serial (reconstructed) directory: a gas on several ranks has its processors' directory of
+the checkpoint reconstructed first (:func:`gas_time_name`), so a run checkpointed on M gas ranks
+restarts on any number (a parallel restart decomposes it again; orchestrator.gas.solver).
 
 A checkpoint is built in ``checkpoint.tmp/`` and renamed to ``checkpoint/`` only when
 complete; the previous one stays as ``checkpoint.old/`` until then. A crash at any moment
@@ -201,27 +204,47 @@ def prune_after(run_dir: Path, info: CheckpointInfo, gas_case: Optional[Path]) -
                 f.unlink()
                 removed.append(f)
     if gas_case is not None and gas_case.is_dir():
-        for d in gas_case.iterdir():
-            try:
-                t = float(d.name)
-            except ValueError:
-                continue
-            if d.is_dir() and t > info.time_s * (1 + 1e-9) + 1e-12:
-                shutil.rmtree(d)
-                removed.append(d)
+        from .gas.decomposition import processor_dirs
+
+        for folder in [gas_case, *processor_dirs(gas_case)]:
+            for d in folder.iterdir():
+                try:
+                    t = float(d.name)
+                except ValueError:
+                    continue
+                if d.is_dir() and t > info.time_s * (1 + 1e-9) + 1e-12:
+                    shutil.rmtree(d)
+                    removed.append(d)
     return removed
 
 
 def gas_time_name(gas_case: Path, time_s: float) -> str:
-    """Name of the gas's time directory at ``time_s``; RestartError if it was not written."""
-    for d in gas_case.iterdir():
+    """Name of the gas's serial time directory at ``time_s``, reconstructed from the processor
+    directories of a parallel gas when needed; RestartError if it was not written."""
+    name = _time_dir(gas_case, time_s)
+    if name is None:
+        from .gas.decomposition import processor_dirs, reconstruct
+        from .gas.profile import OpenFOAMProfile
+
+        procs = processor_dirs(gas_case)
+        written = _time_dir(procs[0], time_s) if procs else None
+        if written is not None:
+            reconstruct(OpenFOAMProfile.detect(), gas_case, up_to=written)
+            name = _time_dir(gas_case, time_s)
+    if name is None:
+        raise RestartError(f"{gas_case}: no time directory at t = {time_s:g} s for the checkpoint")
+    return name
+
+
+def _time_dir(folder: Path, time_s: float) -> Optional[str]:
+    for d in folder.iterdir():
         try:
             t = float(d.name)
         except ValueError:
             continue
         if d.is_dir() and abs(t - time_s) <= 1e-9 * max(1.0, time_s) and (d / "U").is_file():
             return d.name
-    raise RestartError(f"{gas_case}: no time directory at t = {time_s:g} s for the checkpoint")
+    return None
 
 
 def set_aside_logs(run_dir: Path, step: int) -> None:

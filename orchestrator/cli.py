@@ -32,7 +32,7 @@ def stop_on_sigterm() -> None:
 
 
 DEM_RANKS_HELP = "MPI ranks of LIGGGHTS (mpirun -np P; the box is split in x, and z in 3D, never y)"
-GAS_RANKS_HELP = "MPI ranks of sandFoam (only 1 in this version)"
+GAS_RANKS_HELP = "MPI ranks of sandFoam (mpirun -np M; the mesh is cut into M blocks of whole columns along x and z)"
 
 
 def _ranks(dem_ranks: int, gas_ranks: int):

@@ -1,8 +1,11 @@
 """How many MPI ranks each code of a run gets (``--dem-ranks``, ``--gas-ranks``), and their checks.
 
 The rank counts are not physics: they come from the command line, not the scene, and are
-recorded in run.json. LIGGGHTS splits x (and z in 3D), never y; sandFoam runs serially in
-this version, so ``--gas-ranks`` above 1 is refused.
+recorded in run.json. LIGGGHTS splits x (and z in 3D), never y. sandFoam runs on
+``--gas-ranks`` M ranks (it used to be serial only): its case is decomposed into M equal blocks
+of whole vertical columns, cut along x and z, never y (orchestrator.gas.decomposition), so M
+must divide the mesh's columns that way; it runs under an mpirun of its own, and its master
+keeps the exchange with the coupler in the serial cell order.
 """
 
 from __future__ import annotations
@@ -70,9 +73,13 @@ def rank_findings(scene: Scene, ranks: Ranks, cores: int | None = None) -> list[
                            f"--dem-ranks = {ranks.dem}: the box splits into at most {most} slabs across {across}"
                            f" no thinner than the neighbour cutoff {cut:.3g} m (y is never split); allowed:"
                            f" --dem-ranks <= {most}"))
-    if ranks.gas > 1:
-        out.append(Finding("error", "gas-ranks",
-                           f"--gas-ranks = {ranks.gas}: sandFoam runs on one rank in this version; allowed: 1"))
+    if scene.gas is not None and ranks.gas > 1:
+        from .gas.decomposition import split_problem
+        from .gas.mesh import block_mesh
+
+        problem = split_problem(block_mesh(scene), ranks.gas)
+        if problem:
+            out.append(Finding("error", "gas-ranks", problem))
     gas = ranks.gas if scene.coupling is not None else 0  # the coupler itself mostly sleeps
     if (ranks.dem > 1 or ranks.gas > 1) and ranks.dem + gas > cores:
         what = f"{ranks.dem} DEM + {gas} gas" if gas else f"{ranks.dem} DEM"

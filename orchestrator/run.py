@@ -46,13 +46,13 @@ def air_and_sand(scene, run_dir: Path) -> dict:
     return out
 
 
-def _run_gas_only(scene, path: Path, out_dir: Optional[Path], overwrite: bool) -> dict:
+def _run_gas_only(scene, path: Path, out_dir: Optional[Path], overwrite: bool, ranks: Ranks) -> dict:
     """A scene with [gas] and no [coupling]: sandFoam alone (orchestrator.gas.clear_air)."""
     with claimed_run_dir(Path(out_dir or default_run_dir(scene.name)), overwrite=overwrite,
                          restartable=False) as run_dir:
         rd = RunDir(run_dir)
-        rd.write({RunDir.RUN_JSON: json.dumps(run_record(scene, str(path), "none (gas only)"), indent=2) + "\n"})
-        summary = run_clear_air(scene, run_dir)
+        rd.write({RunDir.RUN_JSON: json.dumps(run_record(scene, str(path), "none (gas only)", ranks), indent=2) + "\n"})
+        summary = run_clear_air(scene, run_dir, ranks=ranks.gas)
         (rd.gas / "gas.foam").touch()
         summary["run_dir"] = str(run_dir)
         write_summary(run_dir, summary)
@@ -98,7 +98,7 @@ def run_scene(
             raise UsageError(f"{path}: --restart continues DEM runs; a gas-only run (no [coupling]) has no"
                              " checkpoint: run it again with --overwrite")
         _refuse_errors(path, findings)
-        return _run_gas_only(scene, path, out_dir, overwrite)
+        return _run_gas_only(scene, path, out_dir, overwrite, ranks)
     require(dem)
     findings = preflight(scene) + findings
     _refuse_errors(path, findings)
@@ -134,7 +134,7 @@ def _run_in(scene, path: Path, run_dir: Path, dem: str, solver, show_progress: O
         with RunProgress(f"{scene.name} ({dem} + sandFoam)", scene.time.dem_dt_s, enabled=show_progress,
                          extra=q_label(live)) as progress:
             coupled = run_coupled(scene, run_dir, dem, progress=progress, live=live, restart=restart,
-                                  dem_ranks=ranks.dem)
+                                  dem_ranks=ranks.dem, gas_ranks=ranks.gas)
         wall = coupled.wall_time_s
         from .gas.solver import GasSolver
 

@@ -27,6 +27,12 @@ Description
         <exchange>/stop appears, and exits non-zero with a clear message when
         the coupler is gone (its pid from -couplerPid or <exchange>/coupler.pid
         no longer exists) or sends nothing within -timeout seconds.
+    Parallel (-parallel, a case decomposed along x and z): the master alone
+        waits, reads and writes the exchange, in the global (serial blockMesh)
+        cell order; it gathers and scatters the per-cell rows through
+        cellProcAddressing (globalCells) and shares every decision (solve,
+        stop, fail) with all ranks (masterDecision). The records are those of a
+        serial run.
     Time directories are written at the controlDict interval in both modes.
     At the end of a coupled run it writes <case>/profile.sandFoam.json: where
     its steps went (waiting, reading, setting the fields, solving, writing).
@@ -48,9 +54,13 @@ Description
 #include "IFstream.H"
 
 #include "sandExchange.H"
+#include "globalCells.H"
+#include "masterDecision.H"
 
 #include <cstdio>
 #include <fstream>
+#include <memory>
+#include <sstream>
 #include <vector>
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
@@ -218,7 +228,7 @@ int main(int argc, char *argv[])
     // ---------------------------------------------------------------------
     // Coupled-mode set-up
     // ---------------------------------------------------------------------
-    fileName exchDir = runTime.path()/"exchange";
+    fileName exchDir = runTime.globalPath()/"exchange";
     args.readIfPresent("exchange", exchDir);
     exchDir.expand();
     scalar timeout = 60;
@@ -231,6 +241,12 @@ int main(int argc, char *argv[])
     const bool turbulent =
         word(turbulence->lookup("simulationType")) != "laminar";
     const std::uint32_t outFlags = turbulent ? sandExchange::flagTurbulent : 0u;
+
+    // the master's decision before a step, shared by every rank
+    enum { goSolve = 0, goStop = 1, goFail = 2 };
+    // global cell order of the exchange (the identity in a serial run)
+    std::unique_ptr<globalCells> global;
+    std::vector<double> globalBuf;
 
     // cumulative wall-clock timers (s) of the coupled mode, and the CPU burnt waiting
     double tWait = 0, tRead = 0, tWrite = 0, tSolve = 0, tSet = 0, tTimeDir = 0;
@@ -247,54 +263,58 @@ int main(int argc, char *argv[])
         const tmp<volScalarField> tk(turbulence->k());
         const tmp<volScalarField> teps(turbulence->epsilon());
         fillFromGas(buf, U, p, nuEff, tk(), teps());
-        const std::string err = sandExchange::writeRecord
-        (
-            exchDir/sandExchange::stepFileName("from_gas", step),
-            sandExchange::kindFromGas, step, runTime.value(), outFlags,
-            buf, std::uint64_t(nCells), sandExchange::fromGasCols
-        );
-        if (!err.empty())
+        global->gather(buf, sandExchange::fromGasCols, globalBuf);
+        if (Pstream::master())
         {
-            FatalErrorInFunction << err << exit(FatalError);
+            // a failed write ends the master; in parallel its exit aborts every rank
+            const std::string err = sandExchange::writeRecord
+            (
+                exchDir/sandExchange::stepFileName("from_gas", step),
+                sandExchange::kindFromGas, step, runTime.value(), outFlags,
+                globalBuf, std::uint64_t(global->size()),
+                sandExchange::fromGasCols
+            );
+            if (!err.empty())
+            {
+                FatalErrorInFunction << err << exit(FatalError);
+            }
+            outbox.ring();
         }
-        outbox.ring();
         tWrite += sandExchange::now() - t0;
     };
 
     if (coupled)
     {
-        if (Pstream::parRun())
-        {
-            FatalErrorInFunction
-                << "-coupled runs serially in this version"
-                << " (the exchange files are per solver, not per rank)"
-                << exit(FatalError);
-        }
+        global.reset(new globalCells(mesh));
         if (!sandExchange::hostIsLittleEndian())
         {
             FatalErrorInFunction
                 << "the exchange protocol is little-endian; this host is not"
                 << exit(FatalError);
         }
-        if (!isDir(exchDir))
+        if (Pstream::master())
         {
-            mkDir(exchDir);
-        }
-        if (!args.readIfPresent("couplerPid", couplerPid))
-        {
-            std::ifstream pidFile((exchDir/"coupler.pid").c_str());
-            if (pidFile)
+            if (!isDir(exchDir))
             {
-                pidFile >> couplerPid;
+                mkDir(exchDir);
             }
+            if (!args.readIfPresent("couplerPid", couplerPid))
+            {
+                std::ifstream pidFile((exchDir/"coupler.pid").c_str());
+                if (pidFile)
+                {
+                    pidFile >> couplerPid;
+                }
+            }
+            inbox.open(exchDir/"sandFoam.bell");
+            outbox.open(exchDir/"coupler.bell");
         }
-        inbox.open(exchDir/"sandFoam.bell");
-        outbox.open(exchDir/"coupler.bell");
         Info<< "Coupled mode: exchange directory " << exchDir
             << ", coupler pid " << couplerPid
             << ", time-out " << timeout << " s, "
             << (inbox.isOpen() && outbox.isOpen() ? "doorbells" : "polling")
-            << nl << endl;
+            << ", " << global->size() << " cells on " << Pstream::nProcs()
+            << " rank(s)" << nl << endl;
 
         // mesh record: cell centres and volumes
         const volVectorField& C = mesh.C();
@@ -308,15 +328,36 @@ int main(int argc, char *argv[])
             row[2] = C[i].z();
             row[3] = V[i];
         }
-        const std::string err = sandExchange::writeRecord
-        (
-            exchDir/"mesh.bin", sandExchange::kindMesh, runTime.timeIndex(),
-            runTime.value(), 0u, meshBuf, std::uint64_t(nCells),
-            sandExchange::meshCols
-        );
-        if (!err.empty())
+        // in parallel the master takes the undecomposed mesh's own numbers:
+        // exactly the serial record
+        if (!Pstream::parRun())
         {
-            FatalErrorInFunction << err << exit(FatalError);
+            globalBuf = meshBuf;
+        }
+        else if (Pstream::master())
+        {
+            globalCells::serialGeometry(runTime, globalBuf);
+            if (globalBuf.size() != std::size_t(global->size())*sandExchange::meshCols)
+            {
+                FatalErrorInFunction
+                    << "the undecomposed mesh of the case has "
+                    << globalBuf.size()/sandExchange::meshCols << " cells, the"
+                    << " processors " << global->size()
+                    << ": decompose the case again" << exit(FatalError);
+            }
+        }
+        if (Pstream::master())
+        {
+            const std::string err = sandExchange::writeRecord
+            (
+                exchDir/"mesh.bin", sandExchange::kindMesh, runTime.timeIndex(),
+                runTime.value(), 0u, globalBuf, std::uint64_t(global->size()),
+                sandExchange::meshCols
+            );
+            if (!err.empty())
+            {
+                FatalErrorInFunction << err << exit(FatalError);
+            }
         }
         // initial state: the coupler needs U before the first step
         writeFromGas(runTime.timeIndex());
@@ -343,48 +384,91 @@ int main(int argc, char *argv[])
                 exchDir/sandExchange::stepFileName("to_gas", next);
             double t0 = sandExchange::now();
             const double c0 = sandExchange::cpuNow();
-            const sandExchange::WaitResult res =
-                sandExchange::waitForFile(inPath, stopPath, timeout, couplerPid, inbox);
-            tWait += sandExchange::now() - t0;
-            cpuWait += sandExchange::cpuNow() - c0;
+            // decision[0]: goSolve, goStop or goFail; decision[1]: the record's time
+            double decision[2] = {goSolve, 0};
+            std::string why;
+            if (Pstream::master())
+            {
+                const sandExchange::WaitResult res = sandExchange::waitForFile
+                (
+                    inPath, stopPath, timeout, couplerPid, inbox
+                );
+                tWait += sandExchange::now() - t0;
+                cpuWait += sandExchange::cpuNow() - c0;
+                t0 = sandExchange::now();
+                std::ostringstream msg;
+                if (res == sandExchange::waitStop)
+                {
+                    decision[0] = goStop;
+                }
+                else if (res == sandExchange::waitTimeout)
+                {
+                    msg << "no input from the coupler within " << timeout
+                        << " s: waited for " << inPath
+                        << ". The coupler is stuck or gone; giving up at time "
+                        << runTime.timeName();
+                }
+                else if (res == sandExchange::waitPeerGone)
+                {
+                    msg << "the coupler process (pid " << couplerPid
+                        << ") is gone while sandFoam waited for " << inPath
+                        << "; giving up at time " << runTime.timeName();
+                }
+                else
+                {
+                    const std::string err = sandExchange::readRecord
+                    (
+                        inPath, sandExchange::kindToGas, next,
+                        std::uint64_t(global->size()), sandExchange::toGasCols,
+                        globalBuf, decision[1]
+                    );
+                    if (!err.empty())
+                    {
+                        msg << "bad exchange file: " << err;
+                    }
+                    for (label i = 0; err.empty() && i < global->size(); ++i)
+                    {
+                        const double* row = globalBuf.data()
+                            + std::size_t(i)*sandExchange::toGasCols;
+                        if (!(row[0] > 0 && row[0] <= 1 + 1e-12) || row[1] < 0)
+                        {
+                            msg.precision(17);
+                            msg << inPath << ": cell " << i << " has alpha = "
+                                << row[0] << " (must lie in (0, 1]) and Ksl = "
+                                << row[1] << " (must be >= 0)";
+                            break;
+                        }
+                    }
+                    std::remove(inPath.c_str());
+                }
+                why = msg.str();
+                if (!why.empty())
+                {
+                    decision[0] = goFail;
+                }
+            }
+            shareFromMaster(decision, 2);
+            if (!Pstream::master())
+            {
+                tWait += sandExchange::now() - t0;
+                cpuWait += sandExchange::cpuNow() - c0;
+                t0 = sandExchange::now();
+            }
 
-            if (res == sandExchange::waitStop)
+            if (decision[0] == goStop)
             {
                 Info<< "Stop requested by the coupler (" << stopPath
                     << ") before step " << next << nl << endl;
                 stopRequested = true;
                 break;
             }
-            else if (res == sandExchange::waitTimeout)
+            if (decision[0] == goFail)
             {
-                FatalErrorInFunction
-                    << "no input from the coupler within " << timeout
-                    << " s: waited for " << inPath
-                    << ". The coupler is stuck or gone; giving up at time "
-                    << runTime.timeName() << exit(FatalError);
+                shareFromMaster(why);
+                FatalErrorInFunction << why.c_str() << exit(FatalError);
             }
-            else if (res == sandExchange::waitPeerGone)
-            {
-                FatalErrorInFunction
-                    << "the coupler process (pid " << couplerPid
-                    << ") is gone while sandFoam waited for " << inPath
-                    << "; giving up at time " << runTime.timeName()
-                    << exit(FatalError);
-            }
-
-            t0 = sandExchange::now();
-            double inTime = 0;
-            const std::string err = sandExchange::readRecord
-            (
-                inPath, sandExchange::kindToGas, next, std::uint64_t(nCells),
-                sandExchange::toGasCols, buf, inTime
-            );
-            if (!err.empty())
-            {
-                FatalErrorInFunction
-                    << "bad exchange file: " << err << exit(FatalError);
-            }
-            std::remove(inPath.c_str());
+            global->scatter(globalBuf, sandExchange::toGasCols, buf);
+            const double inTime = decision[1];
             tRead += sandExchange::now() - t0;
 
             ++runTime;
@@ -408,13 +492,6 @@ int main(int argc, char *argv[])
             {
                 const double* row =
                     buf.data() + std::size_t(i)*sandExchange::toGasCols;
-                if (!(row[0] > 0 && row[0] <= 1 + 1e-12) || row[1] < 0)
-                {
-                    FatalErrorInFunction
-                        << inPath << ": cell " << i << " has alpha = " << row[0]
-                        << " (must lie in (0, 1]) and Ksl = " << row[1]
-                        << " (must be >= 0)" << exit(FatalError);
-                }
                 a[i] = row[0];
                 K[i] = row[1];
                 S[i] = vector(row[2], row[3], row[4]);
@@ -525,11 +602,15 @@ int main(int argc, char *argv[])
         Info<< "sandFoam coupled timing: steps " << nCoupledSteps
             << " wait " << tWait << " s read " << tRead
             << " s write " << tWrite << " s solve " << tSolve << " s" << endl;
-        writeProfile
-        (
-            runTime.path()/"profile.sandFoam.json", nCoupledSteps,
-            tWait, cpuWait, tRead, tSet, tSolve, tTimeDir, tWrite, inbox
-        );
+        if (Pstream::master())
+        {
+            // the master's timers: it waits for the coupler, the others for it
+            writeProfile
+            (
+                runTime.globalPath()/"profile.sandFoam.json", nCoupledSteps,
+                tWait, cpuWait, tRead, tSet, tSolve, tTimeDir, tWrite, inbox
+            );
+        }
     }
 
     Info<< "End\n" << endl;

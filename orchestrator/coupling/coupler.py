@@ -188,11 +188,13 @@ def run_coupled(
     gas=None,
     peer: Optional[DemPeer] = None,
     dem_ranks: int = 1,
+    gas_ranks: int = 1,
 ) -> CoupledResult:
     """Run the coupled scene in ``run_dir``; with ``restart`` continue from its last checkpoint.
 
     ``gas`` (a ``GasSolver``) and ``peer`` (a ``DemPeer``) default to sandFoam and the DEM
-    named by ``dem`` (on ``dem_ranks`` MPI ranks); unit tests pass light stand-ins instead.
+    named by ``dem`` (on ``dem_ranks`` MPI ranks, sandFoam on ``gas_ranks``); unit tests pass
+    light stand-ins instead.
     """
     from ..gas.case import case_options
     from ..gas.mesh import block_mesh
@@ -208,9 +210,10 @@ def run_coupled(
         restore, info = checkpoint.prepare_restart(run_dir, scene, dem, GasSolver.case_dir(run_dir))
         state = CouplerState.load(restore, info.step)
         if gas is None:
-            gas = GasSolver(scene, options=case_options(scene, start_time=info.gas_time), exchange_dir=place.gas)
+            gas = GasSolver(scene, options=case_options(scene, start_time=info.gas_time), exchange_dir=place.gas,
+                            ranks=gas_ranks)
     if gas is None:
-        gas = GasSolver(scene, exchange_dir=place.gas)
+        gas = GasSolver(scene, exchange_dir=place.gas, ranks=gas_ranks)
     if peer is None:
         peer = make_peer(dem, scene, run_dir, exchange_dir=place.dem, ranks=dem_ranks)
     loop = None

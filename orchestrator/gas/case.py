@@ -45,6 +45,10 @@ FieldValue = Union[float, tuple, list, np.ndarray]
 class SolverControls:
     p_tolerance: float = 1e-8
     u_tolerance: float = 1e-9
+    p_rel_tolerance: float = 0.01
+    """relTol of the pressure correctors before the last (the last converges to p_tolerance)"""
+    u_rel_tolerance: float = 0.1
+    """relTol of U, k and epsilon before the final outer corrector"""
     n_outer: int = 1
     n_correctors: int = 2
     momentum_predictor: bool = True
@@ -259,6 +263,8 @@ def case_context(scene: Scene, options: CaseOptions) -> dict:
         "solver": {
             "p_tolerance": num(options.solver.p_tolerance),
             "u_tolerance": num(options.solver.u_tolerance),
+            "p_rel_tolerance": num(options.solver.p_rel_tolerance),
+            "u_rel_tolerance": num(options.solver.u_rel_tolerance),
             "n_outer": options.solver.n_outer,
             "n_correctors": options.solver.n_correctors,
             "momentum_predictor": options.solver.momentum_predictor,
@@ -349,3 +355,8 @@ def write_case(files: Mapping[str, str], case_dir: Path) -> None:
         path = case_dir / rel
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text)
+
+
+def render_template(name: str, context: Mapping) -> str:
+    """One template of templates/openfoam/ with the given variables (StrictUndefined)."""
+    return _environment().get_template(name).render(**context)

@@ -51,8 +51,9 @@ def start_fields(scene: Scene) -> dict:
     return fields
 
 
-def run_clear_air(scene: Scene, run_dir: Path) -> dict:
-    """Run the gas of a scene without [coupling]; returns the summary (see module docstring)."""
+def run_clear_air(scene: Scene, run_dir: Path, ranks: int = 1) -> dict:
+    """Run the gas of a scene without [coupling] on ``ranks`` MPI ranks; returns the summary
+    (see module docstring)."""
     gas = scene.gas
     if gas.time_step_s is None:
         raise SetupError(
@@ -61,7 +62,7 @@ def run_clear_air(scene: Scene, run_dir: Path) -> dict:
         )
     opts = case_options(scene, "standalone", delta_t=gas.time_step_s, end_time=scene.time.duration_s,
                         write_interval=scene.output.particles_interval_s, log_interval=100, solver=PSEUDO_STEADY)
-    solver = GasSolver(scene, options=opts, fields=start_fields(scene))
+    solver = GasSolver(scene, options=opts, fields=start_fields(scene), ranks=ranks)
     t0 = time.perf_counter()
     solver.write_input(run_dir)
     solver.execute(run_dir)

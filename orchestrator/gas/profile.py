@@ -124,6 +124,7 @@ class OpenFOAMProfile:
         """The environment every OpenFOAM program of this profile needs."""
         env = dict(os.environ)
         env["WM_PROJECT_DIR"] = str(self.project_dir)
+        env.setdefault("OMPI_MCA_rmaps_base_oversubscribe", "1")  # a coupled run has more ranks than cores
         env.update(self.extra_env)
         return env
 
@@ -138,7 +139,8 @@ class OpenFOAMProfile:
         return Path(found)
 
     def mpi_command(self, nprocs: int, argv: Sequence[str]) -> list[str]:
-        """``mpirun -np N argv... -parallel`` (not used by the serial coupled mode yet)."""
+        """``mpirun -np N argv... -parallel`` (``--allow-run-as-root`` as root): a gas case
+        decomposed into N processor directories."""
         cmd = list(self.mpi_launcher) + ["-np", str(nprocs)]
         if os.geteuid() == 0:
             cmd.append("--allow-run-as-root")

@@ -11,11 +11,19 @@
 Standalone (no coupler): ``GasSolver(scene, options=case_options(scene, "standalone", ...),
 fields={...})``, then ``execute`` marches to endTime and returns the wall time.
 Every tool writes its own ``log.<tool>`` in the case directory.
+
+On ``ranks`` > 1 MPI ranks the case is decomposed after blockMesh (log.decomposePar: blocks of
+whole columns, orchestrator.gas.decomposition) and sandFoam runs ``-parallel`` under its own
+mpirun; the exchange is unchanged (sandFoam's master gathers and scatters in the global cell
+order). The processors' time directories are reconstructed (log.reconstructPar) when sandFoam
+stops or ends, and for every checkpoint, so the readers only ever see a serial case.
 """
 
 from __future__ import annotations
 
 import os
+import shutil
+import signal
 import subprocess
 import time
 from dataclasses import dataclass, field, replace
@@ -28,16 +36,20 @@ from ..errors import ResultReadError, SetupError, SolverFailed
 from ..rundir import RunDir
 from ..scene import Scene
 from .case import CaseOptions, FieldValue, case_options, render_case, write_case
+from .decomposition import Decomposition, decompose, plan, processor_dirs, reconstruct
 from ..exchange.records import Record
 from ..exchange.wait import wait_for_file
 from .exchange import FLAG_TURBULENT, Exchange
 from .foamio import read_internal_field, time_dirs
 from .mesh import BlockMesh, block_mesh
-from .profile import OpenFOAMProfile, gas_launch_prefix
+from .profile import OpenFOAMProfile
+from .tools import launch_command, run_tool, tool_env
 
 CONTROL_DICT = "system/controlDict"
 EXCHANGE_DIR = "exchange"
 START_TIMEOUT_S = 120.0
+KILL_GRACE_S = 5.0
+"""mpirun's time to take its ranks down after SIGTERM, before the whole group gets SIGKILL"""
 MESH_WRITE_PRECISION = 12
 """blockMesh's digits: 17 would keep the round-off of its grading, tilting the faces of a 2D
 mesh by ~1e-19 and giving the gas an out-of-plane velocity; 12 rounds it away."""
@@ -133,6 +145,7 @@ class GasSolver:
         fields: Optional[Mapping[str, FieldValue]] = None,
         timeout_s: float = 60.0,
         exchange_dir: Optional[Path] = None,
+        ranks: int = 1,
     ):
         if scene.gas is None:
             raise SetupError(f"scene {scene.name} has no [gas] section: no gas solver to run")
@@ -144,6 +157,8 @@ class GasSolver:
         self._profile = profile
         self.mesh = block_mesh(scene)
         self.n_cells = self.mesh.n_cells
+        self.ranks = ranks
+        self.decomposition: Optional[Decomposition] = plan(self.mesh, ranks) if ranks != 1 else None
         self.proc: Optional[subprocess.Popen] = None
         self.exchange: Optional[Exchange] = None
         self.case: Optional[Path] = None
@@ -161,9 +176,7 @@ class GasSolver:
         return self._profile
 
     def _env(self) -> dict[str, str]:
-        env = self.profile.env()
-        env["PWD"] = os.path.abspath(self.case)  # OpenFOAM warns when PWD is not the working directory
-        return env
+        return tool_env(self.profile, self.case)
 
     @staticmethod
     def case_dir(run_dir: Path) -> Path:
@@ -185,29 +198,39 @@ class GasSolver:
         write_case({**files, CONTROL_DICT: render_case(self.scene, mesh_options, fields=self.fields)[CONTROL_DICT]},
                    case)
         self.case = case
+        self._merge_processors()
         self.run_tool("blockMesh", [])
         owner = case / "constant" / "polyMesh" / "owner"
         if not owner.is_file():
             raise SolverFailed("blockMesh", "no mesh was written", run_dir=case, log_file=case / "log.blockMesh")
         write_case({CONTROL_DICT: files[CONTROL_DICT]}, case)
+        if self.decomposition is not None:
+            decompose(self.profile, case, self.decomposition, self.options.start_time,
+                      {"scene_name": self.scene.name, "mode": self.options.mode})
         return case
 
-    def run_tool(self, tool: str, args: Sequence[str], *, log_name: Optional[str] = None) -> float:
-        """Run a stock OpenFOAM tool in the case (argv list, log.<tool>); returns wall time."""
+    def _merge_processors(self) -> None:
+        """Before a case is set up again (a restart, on any rank count): the time directories an
+        earlier parallel run left in processor*/ and not yet in the case are reconstructed, then
+        the processor directories go (a parallel run decomposes afresh)."""
+        procs = processor_dirs(self.case)
+        if not procs:
+            return
+        if (procs[0] / "constant" / "polyMesh").is_dir():
+            reconstruct(self.profile, self.case)
+        for p in procs:
+            shutil.rmtree(p)
+
+    def run_tool(self, tool: str, args: Sequence[str], *, log_name: Optional[str] = None, ranks: int = 1) -> float:
+        """Run an OpenFOAM program in the case (argv list, log.<tool>); returns wall time."""
         assert self.case is not None, "write_input first"
-        exe = self.profile.sandfoam if tool == self.name else self.profile.tool(tool)
-        cmd = [str(exe), "-case", str(self.case), *args]
-        log = self.case / (log_name or f"log.{tool}")
-        t0 = time.perf_counter()
-        with open(log, "w") as fh:
-            try:
-                rc = subprocess.run(cmd, cwd=self.case, env=self._env(), stdout=fh, stderr=subprocess.STDOUT).returncode
-            except OSError as exc:
-                raise SetupError(f"cannot run {exe}: {exc}") from None
-        wall = time.perf_counter() - t0
-        if rc != 0:
-            raise SolverFailed(tool, f"exit code {rc}", command=cmd, run_dir=self.case, log_file=log)
-        return wall
+        return run_tool(self.profile, self.case, tool, args, ranks=ranks, log_name=log_name)
+
+    def reconstruct(self, up_to: Optional[str] = None) -> None:
+        """The processors' new time directories (up to ``up_to``) as serial ones in the case
+        (log.reconstructPar); nothing for a serial run."""
+        if self.decomposition is not None and self.case is not None:
+            reconstruct(self.profile, self.case, up_to)
 
     # ------------------------------------------------------------------
     def execute(self, run_dir: Path, *, coupler_pid: Optional[int] = None, first_step: int = 0):
@@ -220,7 +243,9 @@ class GasSolver:
         if not (case / "constant" / "polyMesh" / "owner").is_file():
             raise SetupError(f"{case} has no mesh: call write_input first")
         if self.options.mode == "standalone":
-            return self.run_tool(self.name, [])
+            wall = self.run_tool(self.name, [], ranks=self.ranks)
+            self.reconstruct()
+            return wall
         return self.start(coupler_pid=coupler_pid, first_step=first_step)
 
     def start(self, *, coupler_pid: Optional[int] = None, first_step: int = 0) -> GasState:
@@ -231,19 +256,20 @@ class GasSolver:
         # default <case>/exchange; a tmpfs directory (e.g. under /dev/shm) saves file-system time
         self.exchange = Exchange(self.exchange_dir or (self.case / EXCHANGE_DIR))
         self.exchange.prepare(coupler_pid=pid)
-        self.command = [
-            *gas_launch_prefix(),
+        self.command = launch_command(self.profile, self.ranks, [
             str(self.profile.sandfoam),
             "-case", str(self.case),
             "-coupled",
             "-exchange", str(self.exchange.dir),
             "-couplerPid", str(pid),
             "-timeout", f"{self.timeout_s:g}",
-        ]
+        ])
         self._log_handle = open(self.log_file, "w")
         try:
+            # a process group of its own: a kill takes mpirun and every rank with it
             self.proc = subprocess.Popen(
-                self.command, cwd=self.case, env=self._env(), stdout=self._log_handle, stderr=subprocess.STDOUT
+                self.command, cwd=self.case, env=self._env(), stdout=self._log_handle, stderr=subprocess.STDOUT,
+                start_new_session=True,
             )
         except OSError as exc:
             self._log_handle.close()
@@ -311,7 +337,8 @@ class GasSolver:
         return state
 
     def stop(self, timeout_s: float = 60.0) -> int:
-        """Ask sandFoam to stop (it writes its last time directory) and wait for it."""
+        """Ask sandFoam to stop (it writes its last time directory), wait for it and, on several
+        ranks, reconstruct its time directories."""
         if self.proc is None:
             return 0
         if self.proc.poll() is None and self.exchange is not None:
@@ -324,11 +351,19 @@ class GasSolver:
         self._close()
         if rc != 0:
             raise self._failed(f"exit code {rc} after the stop request")
+        self.reconstruct()
         return rc
 
     def kill(self) -> None:
-        if self.proc is not None and self.proc.poll() is None:
-            self.proc.kill()
+        """End sandFoam's process group: SIGTERM (mpirun takes its ranks down), then SIGKILL."""
+        if self.proc is not None:
+            if self.proc.poll() is None:
+                _signal_group(self.proc.pid, signal.SIGTERM)
+                try:
+                    self.proc.wait(timeout=KILL_GRACE_S)
+                except subprocess.TimeoutExpired:
+                    pass
+            _signal_group(self.proc.pid, signal.SIGKILL)  # and any rank a dead mpirun left behind
             self.proc.wait()
         self._close()
 
@@ -341,6 +376,7 @@ class GasSolver:
             self._log_handle.close()
             self._log_handle = None
         if self.proc is not None and self.proc.poll() is not None:
+            _signal_group(self.proc.pid, signal.SIGKILL)  # a rank its dead mpirun left behind
             self.proc = None
 
     def __enter__(self) -> "GasSolver":
@@ -394,3 +430,10 @@ class GasSolver:
             epsilon=opt("epsilon"),
             alpha=alpha if alpha is not None else np.ones(n),
         )
+
+
+def _signal_group(pgid: int, sig: int) -> None:
+    try:
+        os.killpg(pgid, sig)
+    except (ProcessLookupError, PermissionError):
+        pass

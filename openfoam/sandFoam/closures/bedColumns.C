@@ -7,7 +7,71 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <sstream>
 #include <utility>
+
+namespace
+{
+
+//- In a parallel run every column must lie on one rank: the closures integrate
+//  up whole columns. The master looks for an x-z position on two ranks.
+void checkWholeColumns
+(
+    const std::map<std::pair<long long, long long>, Foam::label>& index,
+    const Foam::boundBox& bb,
+    const Foam::scalar tol
+)
+{
+    using namespace Foam;
+    if (!Pstream::parRun())
+    {
+        return;
+    }
+    List<List<Pair<scalar>>> keys(Pstream::nProcs());
+    for (const auto& entry : index)
+    {
+        keys[Pstream::myProcNo()].append
+        (
+            Pair<scalar>(scalar(entry.first.first), scalar(entry.first.second))
+        );
+    }
+    Pstream::gatherList(keys);
+    string problem;
+    if (Pstream::master())
+    {
+        std::map<std::pair<long long, long long>, label> owner;
+        forAll(keys, proci)
+        {
+            for (const Pair<scalar>& k : keys[proci])
+            {
+                const std::pair<long long, long long> key
+                (
+                    std::llround(k.first()), std::llround(k.second())
+                );
+                const auto found = owner.emplace(key, proci);
+                if (!found.second && problem.empty())
+                {
+                    std::ostringstream os;
+                    os  << "the column at x = " << bb.min().x() + k.first()*tol
+                        << ", z = " << bb.min().z() + k.second()*tol
+                        << " spans processors " << found.first->second
+                        << " and " << proci;
+                    problem = os.str();
+                }
+            }
+        }
+    }
+    Pstream::scatter(problem);
+    if (!problem.empty())
+    {
+        FatalErrorInFunction
+            << "bedColumns: " << problem.c_str() << ". The bed closures"
+            << " integrate up whole columns: decompose along x and z only"
+            << " (never y), whole columns per processor" << exit(FatalError);
+    }
+}
+
+} // namespace
 
 Foam::bedColumns::bedColumns(const fvMesh& mesh)
 :
@@ -49,6 +113,7 @@ Foam::bedColumns::bedColumns(const fvMesh& mesh)
         }
         columns_[it->second].push_back(celli);
     }
+    checkWholeColumns(index, bb, tol);
     for (auto& col : columns_)
     {
         std::sort
