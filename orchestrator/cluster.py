@@ -2,7 +2,8 @@
 
 The batch step runs the coupler (``sandstorm run``); the coupler starts the gas and the DEM
 as two job steps of their own, ``srun --exact`` each, with the rank counts of the command
-line. The exchange goes through the run directory on the shared file system
+line (a gas on M > 1 ranks is an MPI job step like the DEM's: ``srun --exact --mpi=pmix -n M
+sandFoam -parallel``, never one MPMD step with LIGGGHTS: OpenFOAM takes the whole MPI world). The exchange goes through the run directory on the shared file system
 (``SANDSTORM_EXCHANGE_ROOT=run``): the steps may not share the batch host's /dev/shm. The
 job asks for one node: each code checks that the coupler lives by its pid on its own node.
 """
@@ -22,6 +23,11 @@ SLURM_SCRIPT = "job.slurm"
 DEM_STEP = "srun --exact --mpi=pmix"
 """The DEM step's launcher; ``-n P`` follows (pmix: how Open MPI 4 ranks find each other under srun)."""
 DEFAULT_TIME = "24:00:00"
+
+
+def gas_step(ranks: int) -> str:
+    """The gas's launcher: one plain task, or an MPI step of ``ranks`` tasks (pmix, as the DEM's)."""
+    return "srun --exact -n 1" if ranks == 1 else f"{DEM_STEP} -n {ranks}"
 
 
 def slurm_script(scene: Scene, scene_path: Path, run_dir: Path, dem: str, ranks: Ranks,
@@ -49,7 +55,7 @@ def slurm_script(scene: Scene, scene_path: Path, run_dir: Path, dem: str, ranks:
         lines += [
             f"# {ranks.dem} DEM ranks + {ranks.gas} gas rank(s) as two job steps, + the coupler in this batch step",
             f"export {LAUNCHER_ENV}={shlex.quote(DEM_STEP)}",
-            f"export {GAS_LAUNCHER_ENV}={shlex.quote(f'srun --exact -n {ranks.gas}')}",
+            f"export {GAS_LAUNCHER_ENV}={shlex.quote(gas_step(ranks.gas))}",
         ]
     else:
         lines += [

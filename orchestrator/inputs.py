@@ -75,5 +75,9 @@ def render_run_files(scene: Scene, scene_path: str | None = None, dem: str = "li
     if scene.gas is not None:
         for rel, text in render_case(scene).items():
             files[f"{RunDir.GAS}/{rel}"] = text
+        if ranks is not None and ranks.gas > 1:
+            from .gas.decomposition import DICT, decompose_dict
+
+            files[f"{RunDir.GAS}/{DICT}"] = decompose_dict(scene, ranks.gas)
     files[RunDir.RUN_JSON] = json.dumps(run_record(scene, scene_path, dem, ranks), indent=2) + "\n"
     return files

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import subprocess
 
 import numpy as np
 import pytest
@@ -125,7 +126,28 @@ def test_reference_dem_refuses_ranks(tmp_path):
         run_scene(path, tmp_path / "run", "reference", show_progress=False, ranks=Ranks(dem=2))
 
 
-def test_gas_ranks_are_refused(tmp_path):
+def test_gas_ranks_that_cut_a_column_are_refused(tmp_path):
     path = _scene_file(tmp_path, quick_coupled())
-    with pytest.raises(PreflightError, match=r"--gas-ranks = 2: sandFoam runs on one rank .*allowed: 1"):
-        run_scene(path, tmp_path / "run", show_progress=False, ranks=Ranks(dem=1, gas=2))
+    with pytest.raises(PreflightError, match=r"--gas-ranks = 4: the gas mesh \(6 columns along x.*allowed: --gas-ranks"
+                                             r" in \{1, 2, 3, 6\}"):
+        run_scene(path, tmp_path / "run", show_progress=False, ranks=Ranks(dem=1, gas=4))
+    assert not (tmp_path / "run" / "gas" / "log.sandFoam").exists()
+
+
+def test_coupled_run_on_two_gas_and_two_dem_ranks(tmp_path, mpirun, liggghts_binary):
+    """The quickstart cut to 30 fluid steps with sandFoam on 2 ranks and LIGGGHTS on 2: no grain
+    lost, the momentum exchange balanced, the gas output reconstructed, no process left."""
+    path = _scene_file(tmp_path, quick_coupled())
+    run = tmp_path / "two-two"
+    summary = run_scene(path, run, show_progress=False, ranks=Ranks(dem=2, gas=2))
+    assert summary["particles_lost"] == 0 and summary["particles_end"] == summary["particles_start"]
+    print(f"MEASURED 2 gas + 2 DEM ranks: max_momentum_imbalance = {summary['max_momentum_imbalance']:.2e}")
+    assert summary["max_momentum_imbalance"] < 1e-9
+    assert json.loads((run / "run.json").read_text())["parallel"] == {"dem_ranks": 2, "gas_ranks": 2}
+    gas = run / "gas"
+    assert "on 2 rank(s)" in (gas / "log.sandFoam").read_text()
+    assert (gas / "log.decomposePar").is_file() and (gas / "log.reconstructPar").is_file()
+    assert (gas / "6e-04" / "U").is_file() or (gas / "0.0006" / "U").is_file()
+    assert (gas / "VTK").is_dir()
+    left = subprocess.run(["pgrep", "-af", str(run)], capture_output=True, text=True).stdout.strip()
+    assert left == "", f"processes left behind: {left}"

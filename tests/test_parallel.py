@@ -45,9 +45,15 @@ def test_rank_findings():
     scene = scene_from_dict(QUICKSTART)  # 1,732 particles, 240 cells
     assert rank_findings(scene, Ranks(), cores=1) == []
     assert _codes(rank_findings(scene, Ranks(dem=2), cores=8)) == ["particles-per-rank"]
-    f = rank_findings(scene, Ranks(dem=1, gas=2), cores=8)
-    assert _codes(f, "error") == ["gas-ranks"]
+    f = rank_findings(scene, Ranks(dem=1, gas=2), cores=8)  # 3 whole columns of 40 cells per rank
+    assert _codes(f, "error") == []
     assert _codes(f, "warning") == ["cells-per-rank"]
+    bad = rank_findings(scene, Ranks(dem=1, gas=4), cores=8)
+    assert _codes(bad, "error") == ["gas-ranks"]
+    assert ("--gas-ranks = 4: the gas mesh (6 columns along x, cut along x and z only, never y) does not split"
+            " into 4 equal blocks of whole columns; allowed: --gas-ranks in {1, 2, 3, 6}") in bad[0].message
+    more = rank_findings(scene, Ranks(dem=1, gas=2), cores=2)
+    assert "1 DEM + 2 gas ranks on 2 cores" in next(x.message for x in more if x.code == "ranks-cores")
     cores = rank_findings(scene, Ranks(dem=4), cores=2)
     msg = next(x.message for x in cores if x.code == "ranks-cores")
     assert "4 DEM + 1 gas ranks on 2 cores" in msg and "--dem-ranks <= 1" in msg
@@ -60,6 +66,8 @@ def test_rank_findings():
 def test_rank_counts_must_be_positive(bad):
     with pytest.raises(SandstormError, match=rf"--dem-ranks = {bad}: must be a positive integer"):
         Ranks(dem=bad)
+    with pytest.raises(SandstormError, match=rf"--gas-ranks = {bad}: must be a positive integer"):
+        Ranks(gas=bad)
 
 
 def test_slurm_script_of_a_coupled_case(tmp_path):
@@ -81,6 +89,17 @@ def test_slurm_script_of_a_coupled_case(tmp_path):
     assert subprocess.run(["bash", "-n", str(script)]).returncode == 0
 
 
+def test_slurm_script_of_a_parallel_gas(tmp_path):
+    scene = scene_from_dict(QUICKSTART)
+    text = slurm_script(scene, CASES / "quickstart", tmp_path / "run", "liggghts", Ranks(dem=2, gas=2))
+    lines = text.splitlines()
+    assert "#SBATCH --ntasks=5" in lines  # 2 DEM + 2 gas + the coupler
+    env = dict(shlex.split(line[len("export "):])[0].split("=", 1) for line in lines if line.startswith("export "))
+    assert shlex.split(env["SANDSTORM_GAS_LAUNCHER"]) == ["srun", "--exact", "--mpi=pmix", "-n", "2"]
+    run = shlex.split(lines[-1])
+    assert run[run.index("--gas-ranks") + 1] == "2"
+
+
 def test_slurm_script_of_a_dry_case(tmp_path):
     scene = scene_from_dict(case_dict("settling"))
     text = slurm_script(scene, CASES / "settling", tmp_path / "run", "liggghts", Ranks(dem=2))
@@ -98,5 +117,19 @@ def test_cli_render_slurm_and_check(tmp_path):
     assert '"dem_ranks": 2' in (out / "run.json").read_text()
     r = subprocess.run([*cli, "check", str(CASES / "quickstart"), "--gas-ranks", "2"], capture_output=True,
                        text=True, cwd=ROOT)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "[gas-ranks]" not in r.stdout and "[cells-per-rank]" in r.stdout
+    r = subprocess.run([*cli, "check", str(CASES / "quickstart"), "--gas-ranks", "4"], capture_output=True,
+                       text=True, cwd=ROOT)
     assert r.returncode == 2
-    assert "[gas-ranks] --gas-ranks = 2: sandFoam runs on one rank in this version; allowed: 1" in r.stdout
+    assert "[gas-ranks] --gas-ranks = 4: the gas mesh (6 columns along x" in r.stdout
+    assert "allowed: --gas-ranks in {1, 2, 3, 6}" in r.stdout
+    r = subprocess.run([*cli, "check", str(CASES / "quickstart"), "--gas-ranks", "0"], capture_output=True,
+                       text=True, cwd=ROOT)
+    assert r.returncode != 0 and "--gas-ranks = 0: must be a positive integer" in r.stdout + r.stderr
+    out2 = tmp_path / "run2"
+    r = subprocess.run([*cli, "render", str(CASES / "quickstart"), str(out2), "--gas-ranks", "2", "--slurm"],
+                       capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    assert "n               (2 1 1);" in (out2 / "gas" / "system" / "decomposeParDict").read_text()
+    assert '"gas_ranks": 2' in (out2 / "run.json").read_text()

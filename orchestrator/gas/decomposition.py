@@ -93,14 +93,46 @@ def processor_dirs(case: Path) -> list[Path]:
     return sorted(found, key=lambda p: int(p.name[9:]))
 
 
-def decompose(profile, case: Path, split: Decomposition, time_name: str, context: dict) -> None:
+def decompose_dict(scene, ranks: int, mode: str = "coupled") -> str:
+    """system/decomposeParDict of the scene's gas case on ``ranks`` ranks (SetupError if the
+    mesh does not split so)."""
+    from .case import render_template
+    from .mesh import block_mesh
+
+    split = plan(block_mesh(scene), ranks)
+    return render_template("system/decomposeParDict.j2",
+                           {"scene_name": scene.name, "mode": mode, **split.context()})
+
+
+def decompose(profile, case: Path, scene, ranks: int, mode: str, time_name: str) -> None:
     """Write system/decomposeParDict and split the mesh and the fields of ``time_name`` into
     processor*/ (``decomposePar -force``: an earlier decomposition is replaced; log.decomposePar)."""
-    from .case import render_template
     from .tools import run_tool
 
-    (Path(case) / DICT).write_text(render_template("system/decomposeParDict.j2", {**context, **split.context()}))
+    (Path(case) / DICT).write_text(decompose_dict(scene, ranks, mode))
     run_tool(profile, case, "decomposePar", ["-force", "-time", time_name])
+
+
+def new_times(case: Path, up_to: str | None = None) -> list[str]:
+    """The processors' time directories (processor0's, up to ``up_to``) the case lacks."""
+    procs = processor_dirs(case)
+    if not procs:
+        return []
+    have = set(_times(Path(case)))
+    limit = float(up_to) if up_to is not None else float("inf")
+    return [n for n, t in _times(procs[0]).items() if n not in have and t <= limit * (1 + 1e-12)]
+
+
+def _times(folder: Path) -> dict[str, float]:
+    out = {}
+    for d in folder.iterdir():
+        try:
+            t = float(d.name)
+        except ValueError:
+            continue
+        if d.is_dir():
+            out[d.name] = t
+    return out
 
 
 def reconstruct(profile, case: Path, up_to: str | None = None) -> None:
@@ -109,5 +141,7 @@ def reconstruct(profile, case: Path, up_to: str | None = None) -> None:
     checkpoints use. Every call of a run appends to the one log.reconstructPar."""
     from .tools import run_tool
 
+    if not new_times(case, up_to):
+        return
     args = ["-newTimes"] + (["-time", f":{up_to}"] if up_to is not None else [])
     run_tool(profile, case, "reconstructPar", args, append=True)

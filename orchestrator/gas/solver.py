@@ -205,8 +205,7 @@ class GasSolver:
             raise SolverFailed("blockMesh", "no mesh was written", run_dir=case, log_file=case / "log.blockMesh")
         write_case({CONTROL_DICT: files[CONTROL_DICT]}, case)
         if self.decomposition is not None:
-            decompose(self.profile, case, self.decomposition, self.options.start_time,
-                      {"scene_name": self.scene.name, "mode": self.options.mode})
+            decompose(self.profile, case, self.scene, self.ranks, self.options.mode, self.options.start_time)
         return case
 
     def _merge_processors(self) -> None:
