@@ -68,6 +68,10 @@ if (runTime.value() > 0)
     }
 }
 
+// in parallel: the neighbours' values on the processor patches, whatever decomposePar wrote
+evaluateProcessorPatches(p);
+evaluateProcessorPatches(U);
+
 volScalarField alpha
 (
     IOobject
@@ -82,6 +86,8 @@ volScalarField alpha
     dimensionedScalar("one", dimless, 1.0),
     zeroGradientFvPatchScalarField::typeName
 );
+// before its old time is kept: d(alpha)/dt and the flux's ddt correction use it
+evaluateProcessorPatches(alpha);
 alpha.oldTime();
 
 volScalarField Ksl
@@ -145,6 +151,13 @@ autoPtr<incompressible::turbulenceModel> turbulence
 (
     incompressible::turbulenceModel::New(U, phi, laminarTransport)
 );
+for (const word& name : {"k", "epsilon"})
+{
+    if (mesh.foundObject<volScalarField>(name))
+    {
+        evaluateProcessorPatches(mesh.lookupObjectRef<volScalarField>(name));
+    }
+}
 
 // Effective viscosity nu + nu_t, kept as a field so that it is written with
 // the time directories (post-processing computes tau = rho nuEff dU/dy).

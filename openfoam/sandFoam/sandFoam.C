@@ -56,6 +56,7 @@ Description
 #include "sandExchange.H"
 #include "globalCells.H"
 #include "masterDecision.H"
+#include "processorPatches.H"
 
 #include <cstdio>
 #include <fstream>

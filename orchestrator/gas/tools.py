@@ -33,11 +33,14 @@ def tool_env(profile: OpenFOAMProfile, case: Path) -> dict[str, str]:
 
 def run_tool(profile: OpenFOAMProfile, case: Path, tool: str, args: Sequence[str] = (), *, ranks: int = 1,
              log_name: str | None = None, append: bool = False) -> float:
-    """Run an OpenFOAM program (a stock tool, or sandFoam) in ``case`` and wait for it; its
-    output goes to ``log.<tool>`` (``append``: after what an earlier call of the run wrote).
+    """Run an OpenFOAM program (a stock tool, or sandFoam under the gas launcher) in ``case``
+    and wait for it; its output goes to ``log.<tool>`` (``append``: after what an earlier call of the run wrote).
     Returns the wall time; SolverFailed with the log's tail when it exits non-zero."""
-    exe = profile.sandfoam if tool == "sandFoam" else profile.tool(tool)
-    cmd = launch_command(profile, ranks, [str(exe), "-case", str(case), *args])
+    if tool == "sandFoam":
+        cmd = launch_command(profile, ranks, [str(profile.sandfoam), "-case", str(case), *args])
+    else:  # the stock tools (blockMesh, decomposePar ...) run here, serially unless asked
+        argv = [str(profile.tool(tool)), "-case", str(case), *args]
+        cmd = profile.mpi_command(ranks, argv) if ranks > 1 else argv
     log = Path(case) / (log_name or f"log.{tool}")
     t0 = time.perf_counter()
     with open(log, "a" if append else "w") as fh:
