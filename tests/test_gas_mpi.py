@@ -149,8 +149,10 @@ def test_a_column_split_across_ranks_is_refused(tmp_path, profile):
                                                                      "n               (1 2 1);")
     (case / "system" / "decomposeParDict").write_text(text)
     g.run_tool("decomposePar", ["-force"])
-    with pytest.raises(SolverFailed, match=r"(?s)sandFoam failed.*spans processors 0 and 1"):
+    with pytest.raises(SolverFailed, match=r"sandFoam failed: exit code 1"):
         g.execute(tmp_path)
+    log = (case / "log.sandFoam").read_text()
+    assert "bedColumns: the column at x = " in log and "spans processors 0 and 1" in log
 
 
 # ----------------------------------------------------------------------------------------
