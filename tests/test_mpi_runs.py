@@ -139,6 +139,7 @@ def test_coupled_run_on_two_gas_and_two_dem_ranks(tmp_path, mpirun, liggghts_bin
     lost, the momentum exchange balanced, the gas output reconstructed, no process left."""
     path = _scene_file(tmp_path, quick_coupled())
     run = tmp_path / "two-two"
+    serial = run_scene(path, tmp_path / "one-one", show_progress=False)
     summary = run_scene(path, run, show_progress=False, ranks=Ranks(dem=2, gas=2))
     assert summary["particles_lost"] == 0 and summary["particles_end"] == summary["particles_start"]
     print(f"MEASURED 2 gas + 2 DEM ranks: max_momentum_imbalance = {summary['max_momentum_imbalance']:.2e}")
@@ -151,6 +152,14 @@ def test_coupled_run_on_two_gas_and_two_dem_ranks(tmp_path, mpirun, liggghts_bin
     assert (gas / "VTK").is_dir()
     left = subprocess.run(["pgrep", "-af", str(run)], capture_output=True, text=True).stdout.strip()
     assert left == "", f"processes left behind: {left}"
+    # the same transport as the serial run: the gas of 2 ranks differs by its solvers' tolerance
+    # (relTol 0.01 of the first pressure corrector: ~1e-4 m/s in U), the grains by what it drives
+    q1 = np.loadtxt(tmp_path / "one-one" / "transport.csv", delimiter=",", skiprows=1)
+    q2 = np.loadtxt(run / "transport.csv", delimiter=",", skiprows=1)
+    assert q1.shape == q2.shape and q1.shape[0] >= 2
+    print(f"MEASURED 2 + 2 ranks against 1 + 1: Q at the end {q2[-1, 1]:.6g} / {q1[-1, 1]:.6g} kg/m/s")
+    np.testing.assert_allclose(q2[:, 1], q1[:, 1], rtol=1e-3, atol=1e-6 * np.abs(q1[:, 1]).max())
+    assert serial["particles_lost"] == 0
 
 
 def _answers(scene, run_dir, ranks: int, u: np.ndarray, steps: int):
@@ -223,3 +232,51 @@ def test_restart_on_another_number_of_dem_ranks(tmp_path, mpirun, liggghts_binar
     for step in a:
         assert np.abs(a[step].position_m - b[step].position_m).max() <= 1e-3 * d, step
     assert r_broken.transport[-1, 1] == pytest.approx(r_whole.transport[-1, 1], rel=1e-3, abs=1e-9)
+
+
+@pytest.mark.parametrize("victim", [0, 1])
+def test_killing_one_dem_rank_fails_clearly_and_leaves_no_process(tmp_path, mpirun, liggghts_binary, victim):
+    """kill -9 of one LIGGGHTS rank: mpirun ends the job, and the coupler's next wait names the
+    worker, its exit and its log's tail within seconds; no rank is left."""
+    import os
+    import signal
+    import time
+
+    from orchestrator.dem.liggghts.peer import LiggghtsPeer
+    from orchestrator.errors import SolverFailed
+    from orchestrator.gas.mesh import block_mesh
+    from orchestrator.scene import scene_from_dict
+
+    from .test_gas_mpi import _rank_pids
+
+    scene = scene_from_dict(quick_coupled())
+    u = np.zeros((block_mesh(scene).n_cells, 3))
+    u[:, 0] = 2.0
+    run = tmp_path / "run"
+    run.mkdir()
+    peer = LiggghtsPeer(scene, run, exchange_dir=run / "exchange-dem", ranks=2)
+    peer.write_input()
+    try:
+        peer.start(u, speed_bound_m_s=1e3, last_step=30, checkpoint_every=-1)
+        peer.post(1, u)
+        peer.reply(1)
+        ranks = _rank_pids(peer.proc.pid)
+        assert sorted(ranks) == [0, 1]
+        os.kill(ranks[victim], signal.SIGKILL)
+        t0 = time.perf_counter()
+        with pytest.raises(SolverFailed) as info:
+            for n in range(2, 31):
+                peer.post(n, u)
+                peer.reply(n)
+        msg = str(info.value)
+        assert msg.startswith("LIGGGHTS failed: the LIGGGHTS worker (pid "), msg
+        assert "during fluid step" in msg and "log.liggghts" in msg
+        assert time.perf_counter() - t0 < 15, "the dead rank was noticed only after a time-out"
+    finally:
+        peer.close()
+    deadline = time.time() + 10
+    left = lambda: subprocess.run(["pgrep", "-af", f"liggghts.worker {run}"], capture_output=True,  # noqa: E731
+                                  text=True).stdout.strip()
+    while left() and time.time() < deadline:
+        time.sleep(0.2)
+    assert left() == ""
