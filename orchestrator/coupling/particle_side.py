@@ -22,7 +22,7 @@ waits for it before advancing.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable, Optional
 
 import numpy as np
@@ -120,5 +120,5 @@ class ParticleSide:
         of the applied ones), combined over ranks."""
         local = ParticleCensus.of(ids, x, v, self.axes, self.speed_bound, force=self.computed)
         if self.applied is not None and self.applied is not self.computed:
-            local = ParticleCensus(**{**local.__dict__, "abs_force_sum_n": float(np.abs(self.applied).sum())})
+            local = replace(local, abs_force_sum_n=float(np.abs(self.applied).sum()))
         return self.combine(local)
