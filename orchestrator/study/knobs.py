@@ -184,6 +184,20 @@ def _bed_cell(scene: Scene, value: float, opts: dict) -> Scene:
     return derive(scene, {"gas": {"mesh": {"bed_zone_cells": rows}}})
 
 
+def _seed(scene: Scene, value: int, opts: dict) -> Scene:
+    random_grains = scene.particles.placement in ("random", "deposited")
+    if not random_grains and (scene.bed is None or scene.bed.rough_layer_m is None):
+        raise KnobError(f"knob seed changes nothing in the base scene {scene.name!r}: its grains are placed"
+                        f" by {scene.particles.placement!r} and it has no rough layer ([bed] rough_layer_m)")
+    return derive(scene, {"particles": {"seed": value}})
+
+
+def _seed_value(v: Any) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+        raise KnobError("allowed: a whole number >= 0")
+    return int(v)
+
+
 def _dimension(scene: Scene, value: str, opts: dict) -> Scene:
     d = scene.particles.diameter_m
     old_depth = scene.depth_m
@@ -248,6 +262,8 @@ KNOBS: dict[str, Knob] = {k.name: k for k in (
     Knob("bed_cell_diameters", "height of the bed zone's rows in particle diameters", _positive_float(),
          _bed_cell),
     Knob("dimension", "2D, or a thin periodic 3D slab", _one_of(DIMENSIONS), _dimension),
+    Knob("seed", "the random placement's seed: a replicate, the same physics with other grains",
+         _seed_value, _seed),
     Knob("window_s", "statistics window length (re-analyses the reference run)", _positive_float(), _window,
          needs_run=False),
 )}

@@ -6,6 +6,7 @@ import math
 import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from orchestrator.contact_theory import contact_numbers
@@ -191,3 +192,21 @@ reference = "k-epsilon"
     head, rule, ref_line, long_line = table_lines(rows)[:4]
     assert long_line.startswith("turbulence=mixing-length/solid-fraction ok")  # the column fits the label
     assert head.index("status") == long_line.index(" ok") + 1
+
+
+def test_seed_is_a_replicate_other_grains_same_physics():
+    from orchestrator.placement import initial_state
+    cloud = load_scene(ROOT / "cases" / "wind-tunnel" / "cloud.toml")
+    sc = KNOBS["seed"].apply(cloud, 7, {})
+    assert sc.particles.seed == 7 and cloud.particles.seed != 7
+    assert sc.model_copy(update={"particles": cloud.particles}) == cloud
+    n = cloud.particles.count  # the mobile grains come first; the rough layer is drawn with the seed too
+    a, b = initial_state(cloud).position_m[:n], initial_state(sc).position_m[:n]
+    assert a.shape == b.shape and not np.allclose(a, b)
+    lattice = derive(QUICK, {"bed": None})
+    with pytest.raises(KnobError, match="changes nothing.*'lattice'"):
+        KNOBS["seed"].apply(lattice, 7, {})
+    assert KNOBS["seed"].check(0) == 0
+    for bad in (-1, 1.5, True, "7"):
+        with pytest.raises(KnobError, match="whole number >= 0"):
+            KNOBS["seed"].check(bad)

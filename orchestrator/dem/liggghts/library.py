@@ -3,8 +3,8 @@
 Used by the coupled-run worker: the deck is read once, then the worker advances
 ``run N pre no post no`` per fluid step, reading positions and velocities and
 setting a per-particle external force without copying LIGGGHTS' arrays.
-The external force lives in ``fix property/atom`` (``drag``), applied by ``fix
-addforce`` through atom-style variables (the deck's ``drag`` fragment).
+The external force lives in the per-atom array ``dragforce`` that ``fix couple/cfd/force``
+(the deck's ``drag`` fragment) creates and adds to the force every DEM step.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import numpy as np
 from ...errors import SetupError
 
 LIBRARY_NAMES = ("libliggghts.so.3", "libliggghts.so")
-DRAG_FIX = "drag"
+DRAG_FIX = "dragforce"
 
 
 def _load() -> ctypes.CDLL:
@@ -114,7 +114,7 @@ class LiggghtsLibrary:
         return self._array(self.lib.lammps_extract_atom(self.ptr, name.encode()), self.nlocal, 3)
 
     def external_force(self) -> np.ndarray:
-        """The (nlocal, 3) drag force array of ``fix property/atom drag`` (writable view)."""
+        """The (nlocal, 3) drag force array ``dragforce`` of ``fix couple/cfd/force`` (writable view)."""
         return self._array(self.lib.lammps_extract_fix(self.ptr, DRAG_FIX.encode(), 1, 2, 0, 0), self.nlocal, 3)
 
     def close(self) -> None:
