@@ -64,9 +64,10 @@ def cell_index(mesh, position_m: np.ndarray) -> np.ndarray:
 
 
 def void_fraction(mesh, position_m, radius_m: float, model: str = "centre", alpha_min: float = 0.3,
-                  reduce=None) -> VoidFraction:
+                  reduce=None, volumes: Optional[np.ndarray] = None) -> VoidFraction:
     """The void fraction of ``position_m``'s particles; with ``reduce`` (a sum over MPI ranks of a
-    per-cell array) the particles are one rank's share and the solid volume is the ranks' sum."""
+    per-cell array) the particles are one rank's share and the solid volume is the ranks' sum.
+    ``volumes``: the mesh's cell volumes, when the caller keeps them (each fluid step)."""
     position_m = np.asarray(position_m, float)
     vp = 4.0 / 3.0 * np.pi * radius_m**3
     cells = cell_index(mesh, position_m)
@@ -81,7 +82,7 @@ def void_fraction(mesh, position_m, radius_m: float, model: str = "centre", alph
         raise ValueError(f"void fraction model {model!r} unknown; allowed: 'centre', 'smoothed'")
     if reduce is not None:
         solid = reduce(solid)
-    alpha, bounded = bound_gas_fraction(solid, mesh.volumes(), alpha_min)
+    alpha, bounded = bound_gas_fraction(solid, mesh.volumes() if volumes is None else volumes, alpha_min)
     return VoidFraction(alpha, solid, cells, bounded, shares)
 
 
