@@ -293,15 +293,6 @@ class Watchdog:
                                  " likely an unresolved contact (dem_dt_s too long for the stiffness) or a"
                                  " diverging gas", log_file)
 
-    def check_forces(self, step: int, time_s: float, ids, force, *, solver: str = "coupler") -> None:
-        force = np.asarray(force, float)
-        bad = ~np.isfinite(force).all(axis=1)
-        if bad.any():
-            k = int(np.flatnonzero(bad)[0])
-            pid = int(ids[k]) if ids is not None else k + 1
-            raise self._fail(solver, f"{self._where(step, time_s)}: the drag force on particle {pid} is not finite"
-                             f" ({force[k].tolist()}); the gas velocity or the void fraction at it is not finite")
-
     # -------------------------------------------------------------- void fraction
     def check_void_fraction(self, step: int, time_s: float, voids, alpha_min: float) -> None:
         alpha = np.asarray(voids.alpha, float)

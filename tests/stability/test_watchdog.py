@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from orchestrator.coupling.census import ParticleCensus
+
 from orchestrator.contact_theory import characteristic_impact_speed_m_s
 from orchestrator.coupling.voidfraction import void_fraction
 from orchestrator.errors import SolverFailed
@@ -97,11 +99,15 @@ def test_lost_particle_by_count_and_by_box(scene):
 
 def test_non_finite_force(scene):
     w = Watchdog(scene)
-    ids = np.arange(1, 151)
-    f = np.zeros((150, 3))
+    n = w.n0
+    ids = np.arange(1, n + 1)
+    x = np.full((n, 3), 0.01)
+    f = np.zeros((n, 3))
     f[99, 2] = np.inf
-    with pytest.raises(SolverFailed, match="drag force on particle 100 is not finite"):
-        w.check_forces(8, 1.6e-4, ids, f)
+    f[120, 0] = np.nan
+    census = ParticleCensus.of(ids[::-1], x, np.zeros((n, 3)), [], w.speed_bound, force=f[::-1])
+    with pytest.raises(SolverFailed, match=r"drag force on particle 100 is not finite \(\[0.0, 0.0, inf\]\)"):
+        w.check_census(8, 1.6e-4, census)
 
 
 def _gas(n, **over):
