@@ -280,3 +280,41 @@ def test_killing_one_dem_rank_fails_clearly_and_leaves_no_process(tmp_path, mpir
     while left() and time.time() < deadline:
         time.sleep(0.2)
     assert left() == ""
+
+
+@pytest.mark.parametrize("fault", ["killed", "hung"])
+def test_a_worker_that_dies_or_hangs_at_its_stop_is_a_failure(tmp_path, liggghts_binary, fault):
+    """The stop request is the worker's last exchange (it writes its last output then): a worker
+    killed before it exits, or one that does not exit in time, must fail the run, not pass unseen."""
+    import os
+    import signal
+
+    from orchestrator.dem.liggghts.peer import LiggghtsPeer
+    from orchestrator.errors import SolverFailed
+    from orchestrator.gas.mesh import block_mesh
+    from orchestrator.scene import scene_from_dict
+
+    scene = scene_from_dict(quick_coupled())
+    u = np.zeros((block_mesh(scene).n_cells, 3))
+    run = tmp_path / "run"
+    run.mkdir()
+    peer = LiggghtsPeer(scene, run, exchange_dir=run / "exchange-dem")
+    peer.write_input()
+    try:
+        peer.start(u, speed_bound_m_s=1e3, last_step=30, checkpoint_every=-1)
+        peer.post(1, u)
+        peer.reply(1)
+        pid = peer.proc.pid
+        if fault == "killed":
+            os.kill(pid, signal.SIGKILL)
+            expected = r"worker \(pid \d+\) was killed by signal 9 \(SIGKILL\) after the stop request"
+        else:
+            os.kill(pid, signal.SIGSTOP)
+            expected = r"worker \(pid \d+\) did not stop within 2 s of the stop request; killed"
+        with pytest.raises(SolverFailed, match=expected):
+            peer.stop(timeout_s=2.0)
+        assert peer.proc is None
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+    finally:
+        peer.close()

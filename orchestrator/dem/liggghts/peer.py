@@ -12,6 +12,7 @@ continues from one.
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -126,29 +127,40 @@ class LiggghtsPeer:
             reason = (f"the LIGGGHTS worker (pid {self.proc.pid}) {exit_text(rc)} during fluid step {step}"
                       f" (t = {t:.6g} s)" if outcome == "dead"
                       else f"no answer for fluid step {step} (t = {t:.6g} s) within {self.timeout_s:g} s")
-            if self._log is not None:
-                self._log.flush()
-            worker_tail = last_lines(self.run_dir / WORKER_LOG, 6)
-            if worker_tail:
-                reason += "\n  last lines of " + WORKER_LOG + ":\n" + "\n".join("    " + ln for ln in worker_tail)
-            raise SolverFailed(self.label, reason, command=self.command, run_dir=self.run_dir,
-                               log_file=self.log_file)
+            raise self._failure(reason)
         out = self.exchange.read_reply(step, self.volumes, self.scene.coupling.alpha_min)
         self.timing["wait_s"] += t1 - t0
         self.timing["read_s"] += time.perf_counter() - t1
         return out
 
     def stop(self, timeout_s: float = 30.0) -> None:
-        """Ask the worker to stop (stop file), wait up to ``timeout_s``, then end it for sure."""
+        """Ask the worker to stop (stop file) and wait up to ``timeout_s`` for it to write its last
+        output and exit; a worker that does not, or exits with an error, is a failure (it is ended
+        for sure either way)."""
         if self.proc is None:
             return
         if self.proc.poll() is None:
             self.exchange.request_stop()
-            try:
-                self.proc.wait(timeout_s)
-            except Exception:
-                pass
+        pid = self.proc.pid
+        try:
+            rc = self.proc.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            self.close()
+            raise self._failure(f"the LIGGGHTS worker (pid {pid}) did not stop within {timeout_s:g} s of the"
+                                " stop request; killed") from None
         self.close()
+        if rc != 0:
+            raise self._failure(f"the LIGGGHTS worker (pid {pid}) {exit_text(rc)} after the stop request:"
+                                " its last output may be missing")
+
+    def _failure(self, reason: str) -> SolverFailed:
+        """The failure with the worker log's last lines (LIGGGHTS' own log is the error's log file)."""
+        if self._log is not None:
+            self._log.flush()
+        worker_tail = last_lines(self.run_dir / WORKER_LOG, 6)
+        if worker_tail:
+            reason += "\n  last lines of " + WORKER_LOG + ":\n" + "\n".join("    " + ln for ln in worker_tail)
+        return SolverFailed(self.label, reason, command=self.command, run_dir=self.run_dir, log_file=self.log_file)
 
     def close(self) -> None:
         if self.proc is not None:
