@@ -140,7 +140,7 @@ def test_coupled_scene_renders_gas_case_and_no_run_command():
         assert f"RASModel        {model};" in keps["gas/constant/turbulenceProperties"]
     deck = files["in.liggghts"]
     assert not re.search(r"^run\s", deck, re.M)
-    assert "fix             drag all property/atom" in deck
+    assert "fix             drag all couple/cfd/force" in deck
     laminar = copy.deepcopy(case_dict("quickstart"))
     laminar["gas"]["turbulence"] = "laminar"
     lam = render_run_files(scene_from_dict(laminar))
