@@ -16,6 +16,7 @@ from functools import lru_cache
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .placement import given_grains
 from .scene.model import HertzContact, HookeStiffnessContact, Scene
 
 HERTZ_TIME_CONSTANT = 2.0 * 1.4716178209  # 2 * int_0^1 (1 - x^(5/2))^(-1/2) dx
@@ -107,8 +108,9 @@ def characteristic_impact_speed_m_s(scene: Scene) -> float:
     speeds = [1e-3]
     v0 = np.asarray(p.initial_velocity_m_s)
     speeds.append(2.0 * float(np.linalg.norm(v0)))
-    if p.explicit:
-        vs = np.array([e.velocity_m_s for e in p.explicit])
+    given = given_grains(p)
+    if given is not None:
+        vs = given.velocity_m_s
         spread = np.linalg.norm(vs[:, None, :] - vs[None, :, :], axis=-1).max()
         speeds.append(float(spread))
         speeds.append(float(np.linalg.norm(vs, axis=1).max()))

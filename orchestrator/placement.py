@@ -4,7 +4,8 @@
 jitters each inside its own site, so particles never overlap and fill the region
 uniformly in O(N). ``lattice`` fills sites in order from the bottom. ``deposited``
 drops the grains one by one onto the rough layer or the floor (the layer's fall and
-roll, :func:`orchestrator.bed_layer.deposit_grains`): a random bed at rest.
+roll, :func:`orchestrator.bed_layer.deposit_grains`): a random bed at rest. ``explicit``
+and ``file`` take the grains as given (:func:`given_grains`), checked inside the box.
 
 Frozen grains are atom type 2 (the scene's mobile grains type 1): with ``[bed]
 frozen_below_m`` the scene's own particles starting at or below that height, with ``[bed]
@@ -23,6 +24,8 @@ import numpy as np
 from .bed_layer import deposit_grains, scene_layer
 from .errors import SceneError
 from .scene import Scene
+from .scene.model import Particles
+from .scene.particle_file import COLUMNS, read_particle_file
 
 SITE_SPACING = 1.05
 """Lattice spacing in diameters; the rest of the site is jitter room."""
@@ -119,20 +122,27 @@ def _freeze(state: InitialState) -> InitialState:
     return replace(state, velocity_m_s=vel, angular_velocity_rad_s=omg)
 
 
+def given_grains(particles: Particles, source: str = "<scene>") -> Optional[InitialState]:
+    """The grains a scene gives one by one, unchecked: its [[particles.explicit]] tables or the
+    rows of particles.file; None for the generated placements."""
+    if particles.placement == "explicit":
+        e = particles.explicit
+        return InitialState(np.array([g.position_m for g in e], dtype=float),
+                            np.array([g.velocity_m_s for g in e], dtype=float),
+                            np.array([g.angular_velocity_rad_s for g in e], dtype=float))
+    if particles.placement == "file":
+        return InitialState(*read_particle_file(particles.file, particles.count, source))
+    return None
+
+
 def _mobile_state(scene: Scene, source: str) -> InitialState:
     p = scene.particles
     n = p.count
-    if p.placement == "explicit":
-        pos = np.array([e.position_m for e in p.explicit], dtype=float)
-        vel = np.array([e.velocity_m_s for e in p.explicit], dtype=float)
-        omg = np.array([e.angular_velocity_rad_s for e in p.explicit], dtype=float)
-        if scene.domain.dimension == "2d":
-            if np.any(pos[:, 2] != 0) or np.any(vel[:, 2] != 0) or np.any(omg[:, :2] != 0):
-                raise SceneError(source, [
-                    "particles.explicit: in 2D, position z, velocity z and angular velocity x, y must be 0"
-                ])
-        _check_inside(scene, pos, source)
-        return InitialState(pos, vel, omg)
+    given = given_grains(p, source)
+    if given is not None:
+        _check_planar(scene, given, source)
+        _check_inside(scene, given.position_m, source)
+        return given
 
     if p.placement == "deposited":
         return _deposited(scene, source)
@@ -206,19 +216,41 @@ def _deposited(scene: Scene, source: str) -> InitialState:
     return InitialState(pos, vel, np.zeros((p.count, 3)))
 
 
+def _check_planar(scene: Scene, given: InitialState, source: str) -> None:
+    """In 2D the given grains lie and move in the x-y plane and spin about z only."""
+    if scene.domain.dimension != "2d":
+        return
+    off = ((given.position_m[:, 2] != 0) | (given.velocity_m_s[:, 2] != 0)
+           | np.any(given.angular_velocity_rad_s[:, :2] != 0, axis=1))
+    if not np.any(off):
+        return
+    if scene.particles.placement == "file":
+        k = int(off.sum())
+        raise SceneError(source, [f"particles.file: in 2D, z_m, vz_m_s, wx_rad_s and wy_rad_s must be 0; line"
+                                  f" {int(np.argmax(off)) + 2} is not ({k} row{'s' if k > 1 else ''} in all)"])
+    raise SceneError(source, ["particles.explicit: in 2D, position z, velocity z and angular velocity x, y must be 0"])
+
+
+def _position_field(scene: Scene, i: int, axis: int) -> str:
+    """How a problem names grain i's coordinate: its explicit table or its line of the file."""
+    if scene.particles.placement == "file":
+        return f"particles.file line {i + 2} {COLUMNS[axis]}"
+    return f"particles.explicit[{i}].position_m {'xyz'[axis]}"
+
+
 def _check_inside(scene: Scene, pos: np.ndarray, source: str) -> None:
     dom = scene.domain
     r = scene.particles.radius_m
+    lo = mobile_floor_m(scene)
+    hi = dom.height_y_m - (r if scene.walls.top else 0.0)
+    above = " (mobile grains start one radius above bed.rough_layer_m)" if lo > r else ""
     problems = []
     for i, (x, y, z) in enumerate(pos):
         if not (0.0 <= x <= dom.length_x_m):
-            problems.append(f"particles.explicit[{i}].position_m x = {x} is outside [0, {dom.length_x_m}]")
-        lo = mobile_floor_m(scene)
-        hi = dom.height_y_m - (r if scene.walls.top else 0.0)
+            problems.append(f"{_position_field(scene, i, 0)} = {x} is outside [0, {dom.length_x_m}]")
         if not (lo <= y <= hi):
-            above = " (mobile grains start one radius above bed.rough_layer_m)" if lo > scene.particles.radius_m else ""
-            problems.append(f"particles.explicit[{i}].position_m y = {y} is outside [{lo:g}, {hi:g}]{above}")
+            problems.append(f"{_position_field(scene, i, 1)} = {y} is outside [{lo:g}, {hi:g}]{above}")
         if dom.dimension == "3d" and not (0.0 <= z <= scene.depth_m):
-            problems.append(f"particles.explicit[{i}].position_m z = {z} is outside [0, {scene.depth_m}]")
+            problems.append(f"{_position_field(scene, i, 2)} = {z} is outside [0, {scene.depth_m}]")
     if problems:
         raise SceneError(source, problems)

@@ -135,12 +135,14 @@ def release_speed_m_s(scene: Scene, overlap_m: float) -> float:
 
 
 def initial_overlap_m(scene: Scene) -> float:
-    """Largest overlap of the initial placement (pairs and walls), m. Only explicit placements
-    can overlap: random and lattice sites are spaced 1.05 d."""
-    if scene.particles.placement != "explicit":
+    """Largest overlap of the initial placement (pairs and walls), m. Only given grains (explicit,
+    file) can overlap: random and lattice sites are spaced 1.05 d."""
+    from .placement import given_grains
+
+    given = given_grains(scene.particles)
+    if given is None:
         return 0.0
-    pos = np.array([e.position_m for e in scene.particles.explicit], float)
-    return max_overlap_fraction(scene, pos) * scene.particles.diameter_m
+    return max_overlap_fraction(scene, given.position_m) * scene.particles.diameter_m
 
 
 def initial_overlap_findings(scene: Scene) -> list[Finding]:
@@ -154,7 +156,7 @@ def initial_overlap_findings(scene: Scene) -> list[Finding]:
     if frac <= INITIAL_OVERLAP_WARN:
         return []
     v = release_speed_m_s(scene, ov)
-    msg = (f"particles.explicit: initial positions overlap by up to {frac:.3f} d = {ov:.3g} m;"
+    msg = (f"particles.{scene.particles.placement}: initial positions overlap by up to {frac:.3f} d = {ov:.3g} m;"
            f" they are pushed apart at up to {v:.3g} m/s")
     if frac > INITIAL_OVERLAP_ERROR:
         return [Finding("error", "initial-overlap",

@@ -2,6 +2,8 @@
 
 Every problem becomes one line naming the field, the value and what is
 allowed; the caller gets a :class:`SceneError`, never a pydantic traceback.
+A relative ``particles.file`` is resolved against the scene file's directory at
+load time and kept absolute; :func:`scene_from_dict` takes paths as given.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from pydantic import BaseModel, ValidationError
 
 from ..errors import SceneError
 from .model import Scene
+from .particle_file import read_particle_file
 
 SCENE_FILE_NAME = "scene.toml"
 
@@ -39,7 +42,20 @@ def load_scene(path: str | Path) -> Scene:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(p, [f"not valid TOML: {exc}"]) from None
-    return scene_from_dict(data, source=p)
+    scene = scene_from_dict(_absolute_file(data, p.parent), source=p)
+    if scene.particles.placement == "file":
+        read_particle_file(scene.particles.file, scene.particles.count, p)  # its problems name this scene
+    return scene
+
+
+def _absolute_file(data: dict[str, Any], directory: Path) -> dict[str, Any]:
+    """``particles.file`` read from the scene file's directory and stored absolute, so the scene
+    still finds its grains when written elsewhere (scene_toml, a study's points, run.json)."""
+    part = data.get("particles")
+    name = part.get("file") if isinstance(part, dict) and part.get("placement") == "file" else None
+    if not isinstance(name, str) or not name or Path(name).is_absolute():
+        return data
+    return {**data, "particles": {**part, "file": str((directory / name).resolve())}}
 
 
 def scene_from_dict(data: dict[str, Any], source: str | Path = "<scene>") -> Scene:

@@ -12,6 +12,8 @@ from typing import Annotated, Literal, Optional, Union
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from .particle_file import HEADER
+
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
 Vector3 = tuple[float, float, float]
@@ -69,10 +71,14 @@ class Particles(_Frozen):
     count: Annotated[int, Field(ge=1, le=10_000_000)]
     diameter_m: Annotated[float, Field(gt=0, lt=1.0)]
     density_kg_m3: Annotated[float, Field(gt=0, le=30_000)]
-    placement: Literal["random", "lattice", "deposited", "explicit"] = Field(
+    placement: Literal["random", "lattice", "deposited", "explicit", "file"] = Field(
         "random", description="random: jittered sites of the fill region; lattice: sites in order from the"
         " bottom; deposited: a packing at rest, grains dropped one by one onto the floor or the rough layer"
-        " (periodic x and z); explicit: [[particles.explicit]]"
+        " (periodic x and z); explicit: [[particles.explicit]]; file: the rows of particles.file"
+    )
+    file: Optional[Annotated[str, Field(min_length=1)]] = Field(
+        None, description=f"placement = 'file': a CSV with the header {HEADER} and one row per particle;"
+        " a relative path is read from the scene file's directory (loading stores it absolute)"
     )
     fill_y_min_m: Optional[NonNegative] = Field(None, description="lowest centre height of the fill region")
     fill_y_max_m: Optional[Positive] = Field(None, description="highest centre height of the fill region")
@@ -94,6 +100,12 @@ class Particles(_Frozen):
                 f"[[particles.explicit]] entries are only allowed with placement = 'explicit'"
                 f" (placement = '{self.placement}')"
             )
+        if self.placement == "file" and self.file is None:
+            raise ValueError(f"placement = 'file' needs file = \"GRAINS.csv\": a CSV with the header {HEADER}"
+                             " and one row per particle, relative to the scene file's directory")
+        if self.placement != "file" and self.file is not None:
+            raise ValueError(f"file = {self.file!r} is only allowed with placement = 'file'"
+                             f" (placement = '{self.placement}')")
         if self.placement == "deposited":
             for name in ("fill_y_min_m", "fill_y_max_m"):
                 if getattr(self, name) is not None:
@@ -425,7 +437,7 @@ class Scene(_Frozen):
                 "particles.placement = 'deposited' needs a periodic domain across the flow: domain.periodic_x = true"
                 f" (got {dom.periodic_x}) and, in 3D, domain.z_boundary = 'periodic' (got {dom.z_boundary!r})"
             )
-        if self.walls.top and self.particles.placement not in ("explicit", "deposited"):
+        if self.walls.top and self.particles.placement not in ("explicit", "file", "deposited"):
             top = p.fill_y_max_m if p.fill_y_max_m is not None else dom.height_y_m - p.radius_m
             if top > dom.height_y_m - p.radius_m:
                 raise ValueError(
@@ -466,7 +478,7 @@ class Scene(_Frozen):
                     f" bed layer: with bed.rough_layer_m = {t} every particle starts at y >= {lowest:g} m"
                     f" ({len(low)} particle{'s' if len(low) > 1 else ''} below)"
                 )
-        else:
+        elif p.placement != "file":  # a file's rows meet the same floor when read (placement.py)
             if p.fill_y_min_m is not None and p.fill_y_min_m < lowest:
                 raise ValueError(
                     f"particles.fill_y_min_m = {p.fill_y_min_m} lies in the generated bed layer: with"
