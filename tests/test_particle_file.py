@@ -21,7 +21,7 @@ from orchestrator.study.runner import write_point
 from orchestrator.study.spec import load_study
 from orchestrator.watchdog import initial_overlap_m
 
-from .conftest import case_dict
+from .conftest import CASES, case_dict
 
 FIELDS = ("position_m", "velocity_m_s", "angular_velocity_rad_s", "types")
 ROW = "0.004,0.005,0.005,0.5,0.0,0.0,0.0,0.0,0.0"
@@ -186,3 +186,12 @@ def test_in_2d_rows_stay_in_the_plane(tmp_path):
                                          r"; line 2 is not \(1 row in all\)"):
         _placed(tmp_path, "bounce", ["0.005,0.005,0.0,0.0,0.0,0.0,3.0,0.0,0.0"])
 
+
+def test_the_launched_cases_load():
+    """The threshold study's launched starts: short scenes, their grains in shared CSVs."""
+    threshold = CASES / "wind-tunnel" / "threshold"
+    files = {p.name: load_scene(p).particles for p in sorted(threshold.glob("launched*.toml"))}
+    assert sorted(files) == ["launched-lift-0.4.toml", "launched30-0.4.toml", "launched5-0.3.toml",
+                             "launched5-0.4.toml", "launched5-0.5.toml"]
+    assert {Path(p.file).name for n, p in files.items() if n.startswith("launched5-")} == {"launched5.csv"}
+    assert all(p.placement == "file" and Path(p.file).parent == threshold for p in files.values())

@@ -2,10 +2,12 @@
 
     .venv/bin/python cases/wind-tunnel/threshold/launched.py [--lift] RUN_DIR OUT.toml [N] [UX] [UY] [USTAR]
 
-The scene is RUN_DIR's (run.json) with placement = "explicit": the mobile grains where they are in
+The scene is RUN_DIR's (run.json) with placement = "file": the mobile grains where they are in
 the last snapshot (velocities zero), except the N highest (default 30, 5 %), which start with
 (UX, UY) m/s (default 1.0, 0.6: a hop 18 mm high, like a saltating grain leaving the bed); USTAR replaces
-the run's gas.friction_velocity_m_s.
+the run's gas.friction_velocity_m_s. The grains go to a CSV next to OUT named after it without its
+last "-" part, the u* (launched5-0.4.toml: launched5.csv), so the scenes of one start at several u*
+share one file; an existing file with other grains is refused, not overwritten.
 Default: every grain of the snapshot is written (the rough layer's frozen grains too) and
 bed.frozen_below_m (between the highest frozen centre and the lowest mobile one) freezes the layer's
 grains again, so the bed is exactly the snapshot's. With --lift: only the mobile grains, the rough
@@ -25,6 +27,7 @@ from pathlib import Path
 import numpy as np
 from orchestrator.output.particles import particle_files, read_particles
 from orchestrator.scene import scene_from_dict
+from orchestrator.scene.particle_file import particle_file_text
 from orchestrator.scene.tomlfile import scene_toml
 
 
@@ -59,17 +62,17 @@ def main(run_dir: Path, out: Path, n: int = 30, ux: float = 1.0, uy: float = 0.6
         how = (f"the rough layer's {int((~mobile).sum())} grains written too and frozen by bed.frozen_below_m =\n"
                f"{frozen_below:.4g} m (its highest centre {y_frozen:.4g}, the lowest mobile one {y_mobile:.4g} m): the bed exactly as at rest.\n")
         candidates = np.nonzero(mobile)[0]
-    top = set(candidates[np.argsort(pos[candidates, 1])[-n:]].tolist())
-    explicit = []
-    for i, p in enumerate(pos):
-        v = [ux, uy, 0.0] if i in top else [0.0, 0.0, 0.0]
-        explicit.append({"position_m": [float(p[0]), float(p[1]), float(p[2])], "velocity_m_s": v})
+    top = candidates[np.argsort(pos[candidates, 1])[-n:]]
+    vel = np.zeros_like(pos, dtype=float)
+    vel[top] = [ux, uy, 0.0]
+    grains = grains_file(out)
+    write_grains(grains, pos, vel)
     part = scene["particles"]
-    for k in ("fill_y_min_m", "fill_y_max_m"):
+    for k in ("fill_y_min_m", "fill_y_max_m", "explicit"):
         part.pop(k, None)
-    part["placement"] = "explicit"
-    part["count"] = len(explicit)
-    part["explicit"] = explicit
+    part["placement"] = "file"
+    part["file"] = grains.name
+    part["count"] = len(pos)
     t_snap = step * scene["time"]["dem_dt_s"]
     name = Path(out).stem
     scene["name"] = f"threshold-{name}"
@@ -83,7 +86,7 @@ def main(run_dir: Path, out: Path, n: int = 30, ux: float = 1.0, uy: float = 0.6
         "Issue 15 (docs/validation/wind-tunnel.md, section 8): a launched start instead of the falling cloud.\n"
         f"Written by cases/wind-tunnel/threshold/launched.py from {run_dir} (snapshot at {t_snap:.2f} s, the\n"
         f"fastest grain then {vmax:.2g} m/s): the {int(mobile.sum())} mobile grains of that bed at rest, the {n} highest\n"
-        f"launched at ({ux}, {uy}) m/s; " + how +
+        f"launched at ({ux}, {uy}) m/s; " + how + grains_note(grains.name, len(pos)) +
         "Why: the cloud (600 grains, 25 times the air column's mass) drains the air near the bed while it lands;\n"
         "here the air starts undisturbed (the log law, as in cloud.toml)\n"
         f"and only a few grains fly ({n} grains: {n * mass / area:.3g} kg/m2 in the air, against Q / u_grain ~ 0.015-0.03\n"
@@ -92,6 +95,26 @@ def main(run_dir: Path, out: Path, n: int = 30, ux: float = 1.0, uy: float = 0.6
         f"    sandstorm run {out} --out runs/{name}\n"
     )
     Path(out).write_text(scene_toml(scene_from_dict(clean, source=str(out)), header))
+
+
+def grains_file(out: Path) -> Path:
+    """The start's CSV: OUT's name without its last "-" part (the u*), next to OUT."""
+    return Path(out).with_name(Path(out).stem.rsplit("-", 1)[0] + ".csv")
+
+
+def write_grains(path: Path, pos: np.ndarray, vel: np.ndarray) -> None:
+    """Write the grains at rest but the launched ones (no spin); a file already there must hold
+    the same grains (another u* of this start), else the scenes sharing it would change."""
+    text = particle_file_text(pos, vel, np.zeros_like(vel))
+    if path.exists() and path.read_text() != text:
+        raise SystemExit(f"{path} holds other grains (another start): give OUT another name")
+    path.write_text(text)
+
+
+def grains_note(name: str, count: int) -> str:
+    """The header's line on where the grains are."""
+    return (f"The {count} grains (position, velocity, spin) are the rows of {name}, next to this file\n"
+            "(particles.placement = \"file\"; a scene of this start at another u* shares it).\n")
 
 
 def _drop_none(d):
