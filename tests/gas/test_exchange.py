@@ -124,8 +124,11 @@ def test_doorbell_wakes_the_waiter_at_once_and_burns_no_cpu(tmp_path):
     reader = Doorbell(bell_path(tmp_path, "reader"))
     writer = Doorbell(bell_path(tmp_path, "reader"))
 
+    written_from = []
+
     def later():
         time.sleep(0.3)
+        written_from.append(time.monotonic())
         ex.write_record(path, ex.KIND_TO_GAS, 1, np.ones((2, 5)))
         writer.ring()
 
@@ -133,9 +136,12 @@ def test_doorbell_wakes_the_waiter_at_once_and_burns_no_cpu(tmp_path):
     t.start()
     w0, c0 = time.monotonic(), time.process_time()
     assert wait_for_file(path, 5.0, alive=lambda: True, bell=reader) == "ready"
-    waited, cpu = time.monotonic() - w0, time.process_time() - c0
+    woke = time.monotonic()
+    waited, cpu = woke - w0, time.process_time() - c0
     t.join()
-    assert 0.29 <= waited < 1.0
+    # it blocked until the record was being written (timed from the writer's side: on a loaded
+    # machine this thread may start waiting well after the writer started its 0.3 s sleep)
+    assert woke >= written_from[0] and waited < 1.0
     assert cpu < 0.05 * waited, f"waiting burnt {cpu:.4f} s CPU in {waited:.3f} s"
     stats = reader.stats()
     assert stats["wakes"] == 1 and 0 <= stats["latency_max_s"] < 0.1
