@@ -3,6 +3,7 @@
 Each solver runs in its own process group; leaving the ``with`` block for any
 reason (error, Ctrl-C) terminates the whole group, then kills it if it does not
 stop within a grace period. An ``atexit`` hook covers abnormal interpreter exits.
+Each solver also keeps the orchestrator's CPU priority (:func:`share_priority`).
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ class ManagedProcess:
         except OSError as exc:
             raise SetupError(f"cannot start {name} ({' '.join(self.argv)}): {exc}") from None
         _LIVE.add(self)
+        share_priority(self.popen.pid)
 
     @property
     def pid(self) -> int:
@@ -84,6 +86,32 @@ class ManagedProcess:
 
     def __exit__(self, *exc) -> None:
         self.stop()
+
+
+def own_niceness() -> int:
+    """This process's effective niceness: its nice value, or its scheduling group's when higher."""
+    niceness = os.nice(0)
+    try:
+        group = Path("/proc/self/autogroup").read_text().split()
+        niceness = max(niceness, int(group[group.index("nice") + 1]))
+    except (OSError, ValueError, IndexError):
+        pass
+    return niceness
+
+
+def share_priority(pid: int) -> None:
+    """Give a child started in a new session this process's niceness for its whole session.
+
+    On Linux with autogroup scheduling each session competes as one group, whatever the nice
+    values inside it, so without this ``nice sandstorm run`` would lower the orchestrator but not
+    the solvers it starts. Nothing to do at niceness 0 or without autogroups."""
+    niceness = own_niceness()
+    if niceness <= 0:
+        return
+    try:
+        Path(f"/proc/{pid}/autogroup").write_text(f"{niceness}\n")
+    except OSError:
+        pass
 
 
 def exit_text(rc: Optional[int]) -> str:

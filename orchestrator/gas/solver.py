@@ -33,6 +33,7 @@ from typing import Mapping, Optional, Sequence
 import numpy as np
 
 from ..errors import ResultReadError, SetupError, SolverFailed
+from ..process import share_priority
 from ..rundir import RunDir
 from ..scene import Scene
 from .case import CaseOptions, FieldValue, case_options, render_case, write_case
@@ -273,6 +274,7 @@ class GasSolver:
         except OSError as exc:
             self._log_handle.close()
             raise SetupError(f"cannot start {self.command[0]}: {exc}") from None
+        share_priority(self.proc.pid)
         self.current_step = first_step
         self.timing = ExchangeTiming()
         return self._receive(first_step, max(self.timeout_s, START_TIMEOUT_S), timed=False)

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Callable, Optional, Sequence
 
 from ..errors import SandstormError, last_lines
+from ..process import share_priority
 from ..rundir import RunDir
 from .plan import Point
 from ..scene.tomlfile import scene_toml
@@ -135,6 +136,7 @@ def run_points(points: Sequence[Point], study_dir: Path, dem: str, jobs: int, he
                 log.flush()
                 popen = subprocess.Popen(argv, cwd=str(pdir), stdout=log, stderr=subprocess.STDOUT,
                                          stdin=subprocess.DEVNULL, start_new_session=True)
+                share_priority(popen.pid)
                 live[popen.pid] = _Live(p.id, popen, log, pdir / RUN_DIR)
                 echo(f"[study] {p.label}: started ({len(live)} running, {len(pending)} waiting)")
             pid, status, usage = os.wait4(-1, 0)

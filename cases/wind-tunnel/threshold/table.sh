@@ -23,4 +23,12 @@ for r in runs/threshold-dt4e-5 runs/threshold-length-0.1 runs/threshold-launched
     *dt4e-5) args+=("$r:fluid step 4e-5 s (25 DEM steps):sandstorm run $T/fluid-dt-4e-5.toml --out $r");;
   esac
 done
+for p in reference seed-2010 seed-2011; do
+  r=runs/threshold-seeds-0.4/$p/run
+  [ -f $r/transport.csv ] || continue
+  case $p in
+    reference) args+=("$r:box 0.1 m long, seed 2009 (third run):sandstorm study $T/seeds-0.4.toml --out runs/threshold-seeds-0.4  # point reference");;
+    *) args+=("$r:box 0.1 m long, seed ${p#seed-}:same study; point $p");;
+  esac
+done
 .venv/bin/python $T/table.py "${args[@]}"
