@@ -8,7 +8,9 @@ Generalized collision stress at a level h: the contacts whose two particles lie
 on opposite sides of h (y_lower < h < y_upper) with each centre less than one
 diameter from h (h - y_lower < d and y_upper - h < d). Every contact in the file
 counts, including the long-lasting contacts of the resting bed ("long term
-collisions"). The stress is
+collisions"), but for the contacts between two frozen grains (:func:`without_fixed_pairs`):
+the paper treats the bottom of the bed as a fixed surface, and a frozen rough layer is
+that surface, not part of the sand bed. The stress is
 
     F_c(h) = sum f_x(on the lower particle, from the upper one) / A,  A = L_x * depth
 
@@ -26,6 +28,20 @@ from __future__ import annotations
 import numpy as np
 
 from ..output.contacts import ContactFrame
+
+
+def without_fixed_pairs(frame: ContactFrame, fixed_ids: np.ndarray) -> ContactFrame:
+    """The contacts but those whose two grains are both fixed (frozen): inside the fixed surface
+    they carry no motion of the bed, and would make its lowest level of contacts lie inside the
+    surface instead of on it."""
+    fixed_ids = np.asarray(fixed_ids)
+    if fixed_ids.size == 0 or frame.count == 0:
+        return frame
+    keep = ~(np.isin(frame.id1, fixed_ids) & np.isin(frame.id2, fixed_ids))
+    if keep.all():
+        return frame
+    return ContactFrame(frame.step, frame.position1_m[keep], frame.position2_m[keep], frame.id1[keep],
+                        frame.id2[keep], frame.periodic[keep], frame.force_on_1_n[keep])
 
 
 def contact_midpoints(frame: ContactFrame) -> np.ndarray:

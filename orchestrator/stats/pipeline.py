@@ -26,11 +26,12 @@ from ..gas.closure import KAPPA as FALLBACK_KAPPA
 from ..gas.closure import log_law_kappa
 from ..output.contacts import read_contacts
 from ..output.particles import read_particles
+from ..placement import FROZEN_TYPE
 from . import balance as bal
 from .airstress import air_row, gas_grid
 from .loglaw import fit_log_law, fit_log_law_many
 from .bootstrap import bands, make_blocks, replicate_weights
-from .collisions import collision_level_sums, contact_counts
+from .collisions import collision_level_sums, contact_counts, without_fixed_pairs
 from .grid import BaseGrid, Binning, base_grid, equal_binning, fine_binning
 from .results import (UNITS, Analysis, BalanceRange, Band, BinningResult, Bootstrap, Gas, Levels, LogLaw, Profiles,
                       Series, Steady, SteadySignal, TransportFit, Window)
@@ -92,10 +93,11 @@ def sample_run(run: RunData, store_path: Path, grid: BaseGrid, progress=None) ->
         for i, snap in enumerate(run.snapshots):
             frame = read_particles(snap.particles, snap.step)
             sums = snapshot_sums(frame, grid)
+            fixed = frame.id[frame.types == FROZEN_TYPE]
             del frame
             mid = cf = cc = None
             if snap.contacts is not None:
-                contacts = read_contacts(snap.contacts)
+                contacts = without_fixed_pairs(read_contacts(snap.contacts), fixed)
                 mid = contact_counts(contacts, levels)
                 cf, cc = collision_level_sums(contacts, levels, d)
                 del contacts

@@ -59,3 +59,20 @@ def test_no_contacts():
     c = contacts(0, np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)))
     f, n = collision_level_sums(c, np.array([0.001, 0.002]), D)
     assert f.tolist() == [0, 0] and n.tolist() == [0, 0]
+
+
+def test_contacts_inside_the_fixed_surface_are_not_the_beds():
+    """Frozen-frozen pairs are the fixed bottom; a mobile grain on a frozen one is the bed's."""
+    from orchestrator.output.contacts import ContactFrame
+    from orchestrator.stats.collisions import without_fixed_pairs
+
+    p1 = np.array([(0.001, H - 0.3 * D, 0), (0.004, H - 0.2 * D, 0), (0.007, H - 0.4 * D, 0)])
+    p2 = np.array([(0.001, H + 0.6 * D, 0), (0.004, H + 0.5 * D, 0), (0.007, H + 0.3 * D, 0)])
+    f1 = np.array([(2e-6, 0, 0), (3e-6, 0, 0), (5e-6, 0, 0)])
+    ids1, ids2 = np.array([7, 900, 901]), np.array([902, 8, 903])  # 900-903 frozen
+    c = ContactFrame(0, p1, p2, ids1, ids2, np.zeros(3, dtype=bool), f1)
+    kept = without_fixed_pairs(c, np.arange(900, 910))
+    assert kept.count == 2 and list(kept.id1) == [7, 900] and list(kept.id2) == [902, 8]
+    f, n = collision_level_sums(kept, np.array([H]), D)
+    assert n[0] == 2 and np.isclose(f[0], 5e-6)
+    assert without_fixed_pairs(c, np.array([], dtype=int)) is c

@@ -11,7 +11,8 @@ import pytest
 from orchestrator.stats.bootstrap import bands, make_blocks, replicate_weights
 from orchestrator.stats.steady import detect_steady, integrated_correlation_time
 
-SEED_SERIES = Path(__file__).resolve().parents[2] / "docs" / "seed-2010" / "series.csv"
+SEED_SERIES = Path(__file__).resolve().parent / "data" / "seed-2010-k-epsilon-series.csv"
+"""Q(t) and y_cm(t) of the seed case's 6.59 s run with the paper's k-epsilon (its report's series.csv)."""
 
 
 def ar1(n, phi, rng):
@@ -27,7 +28,7 @@ def noise(n, phi, sd, rng):
     return sd * math.sqrt(1 - phi**2) * ar1(n, phi, rng)
 
 
-# Q(t) like the seed run's (docs/seed-2010/series.csv): 0.22 kg/m/s at 2.9 s, up linearly to a plateau
+# Q(t) like the k-epsilon seed run's (data/seed-2010-k-epsilon-series.csv): 0.22 kg/m/s at 2.9 s, up linearly to a plateau
 # of 0.62 from 4.5 s to 6.6 s; noise as measured on that plateau (sd 0.013 kg/m/s, tau 0.1 s), 50 Hz.
 DT, T_END, T_RISE_END, PLATEAU = 0.02, 6.6, 4.5, 0.62
 NOISE_SD, PHI = 0.013, 0.8
@@ -95,7 +96,6 @@ def test_too_short_a_series_cannot_be_steady():
     assert not st.reached and "too few" in st.reason
 
 
-@pytest.mark.skipif(not SEED_SERIES.is_file(), reason="docs/seed-2010/series.csv not in this tree")
 def test_the_seed_run_is_no_longer_steady_half_way_up_its_rise():
     """The measured defect: Q(t) of the seed run rose until about 4.5 s; the old detector said steady from 3.26 s.
 
