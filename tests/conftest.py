@@ -33,3 +33,17 @@ def case_dict(name: str) -> dict:
     if p.is_dir():
         p = p / "scene.toml"
     return tomllib.loads(p.read_text())
+
+
+def mini_quickstart(name: str, duration_s: float, *, contacts: bool, checkpoint_interval_s: float) -> dict:
+    """The quickstart shrunk to 2 columns of gas cells and 300 grains, with output every 0.002 s:
+    the scene of the restart tests (a checkpoint every few hundredths of its cost)."""
+    d = case_dict("quickstart")
+    d["name"] = name
+    d["domain"].update(length_x_m=0.01, height_y_m=0.04)
+    d["particles"].update(count=300, fill_y_max_m=0.0055)
+    d["gas"]["mesh"].update(cells_x=2, cells_y=16, grading_y=4.0)
+    d["time"]["duration_s"] = duration_s
+    d["output"].update(particles_interval_s=0.002, thermo_interval_s=0.0005, contacts=contacts,
+                       checkpoint_interval_s=checkpoint_interval_s)
+    return d

@@ -35,7 +35,7 @@ from orchestrator.gas.foamio import read_internal_field  # noqa: E402
 from orchestrator.gas.mesh import block_mesh  # noqa: E402
 from orchestrator.scene import scene_from_dict  # noqa: E402
 
-from .conftest import case_dict  # noqa: E402
+from .conftest import case_dict, mini_quickstart  # noqa: E402
 
 TOL = 1e-10
 """absolute tolerance of p and U (relTol 0) in the comparisons"""
@@ -311,17 +311,10 @@ END_S, BREAK_S = 0.008, 0.004
 
 
 def restart_scene(duration_s: float):
-    """The quickstart shrunk to 2 columns of gas cells (2 ranks: one column each) and 300 grains,
-    checkpointed every 0.002 s."""
-    d = case_dict("quickstart")
-    d["name"] = "gas-ranks-restart"
-    d["domain"].update(length_x_m=0.01, height_y_m=0.04)
-    d["particles"].update(count=300, fill_y_max_m=0.0055)
-    d["gas"]["mesh"].update(cells_x=2, cells_y=16, grading_y=4.0)
-    d["time"]["duration_s"] = duration_s
-    d["output"].update(particles_interval_s=0.002, thermo_interval_s=0.0005, contacts=False,
-                       checkpoint_interval_s=0.002)
-    return scene_from_dict(d)
+    """The restart tests' small quickstart (2 columns of gas cells: one per rank), checkpointed
+    every 0.002 s."""
+    return scene_from_dict(mini_quickstart("gas-ranks-restart", duration_s, contacts=False,
+                                           checkpoint_interval_s=0.002))
 
 
 def tight_gas(scene, ranks: int, start_time: str = "0") -> GasSolver:

@@ -13,7 +13,6 @@ the uninterrupted run.
 
 from __future__ import annotations
 
-import copy
 import json
 import os
 import signal
@@ -34,7 +33,7 @@ from orchestrator.rundir import RunDir
 from orchestrator.scene import scene_from_dict
 from orchestrator.scene.tomlfile import to_toml
 
-from ..conftest import case_dict
+from ..conftest import mini_quickstart
 
 ROOT = Path(__file__).resolve().parents[2]
 END_S = 0.012
@@ -42,15 +41,7 @@ BREAK_S = 0.006
 
 
 def scene_data(duration_s: float = END_S) -> dict:
-    data = copy.deepcopy(case_dict("quickstart"))
-    data["name"] = "mini-restart"
-    data["domain"].update(length_x_m=0.01, height_y_m=0.04)
-    data["particles"].update(count=300, fill_y_max_m=0.0055)
-    data["gas"]["mesh"].update(cells_x=2, cells_y=16, grading_y=4.0)
-    data["time"]["duration_s"] = duration_s
-    data["output"].update(particles_interval_s=0.002, thermo_interval_s=0.0005, contacts=True,
-                          checkpoint_interval_s=0.004)
-    return data
+    return mini_quickstart("mini-restart", duration_s, contacts=True, checkpoint_interval_s=0.004)
 
 
 def scene(duration_s: float = END_S):
