@@ -192,12 +192,6 @@ def _seed(scene: Scene, value: int, opts: dict) -> Scene:
     return derive(scene, {"particles": {"seed": value}})
 
 
-def _seed_value(v: Any) -> int:
-    if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-        raise KnobError("allowed: a whole number >= 0")
-    return int(v)
-
-
 def _dimension(scene: Scene, value: str, opts: dict) -> Scene:
     d = scene.particles.diameter_m
     old_depth = scene.depth_m
@@ -223,10 +217,12 @@ def _positive_float(upper: float | None = None) -> Callable[[Any], float]:
     return check
 
 
-def _positive_int(v: Any) -> int:
-    if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-        raise KnobError("allowed: a whole number >= 1")
-    return int(v)
+def _whole(minimum: int) -> Callable[[Any], int]:
+    def check(v: Any) -> int:
+        if isinstance(v, bool) or not isinstance(v, int) or v < minimum:
+            raise KnobError(f"allowed: a whole number >= {minimum}")
+        return int(v)
+    return check
 
 
 def _one_of(choices: tuple[str, ...]) -> Callable[[Any], str]:
@@ -251,8 +247,8 @@ KNOBS: dict[str, Knob] = {k.name: k for k in (
          _positive_float(), _stiffness),
     Knob("dt_fraction", "DEM step as a fraction of the contact time", _positive_float(1.0), _dt_fraction),
     Knob("dem_steps_per_fluid_step", "DEM steps per fluid step (fluid step = value x DEM step)",
-         _positive_int, _dem_steps),
-    Knob("cells_y", "gas cells in y (cells in x scaled alike)", _positive_int, _cells_y),
+         _whole(1), _dem_steps),
+    Knob("cells_y", "gas cells in y (cells in x scaled alike)", _whole(1), _cells_y),
     Knob("width_m", "domain length in x with the particle count scaled (same bed depth)",
          _positive_float(), _width),
     Knob("drag_law", "the drag law", _one_of(DRAG_LAWS), _drag_law),
@@ -263,7 +259,7 @@ KNOBS: dict[str, Knob] = {k.name: k for k in (
          _bed_cell),
     Knob("dimension", "2D, or a thin periodic 3D slab", _one_of(DIMENSIONS), _dimension),
     Knob("seed", "the random placement's seed: a replicate, the same physics with other grains",
-         _seed_value, _seed),
+         _whole(0), _seed),
     Knob("window_s", "statistics window length (re-analyses the reference run)", _positive_float(), _window,
          needs_run=False),
 )}
