@@ -14,7 +14,7 @@ import math
 import os
 from dataclasses import dataclass
 
-from .dem.base import NEIGHBOUR_SKIN_DIAMETERS
+from .dem.base import CUTOFF_DIAMETERS
 from .errors import SandstormError
 from .limits import Finding
 from .placement import particle_total
@@ -23,8 +23,6 @@ from .scene import Scene
 MIN_PARTICLES_PER_RANK = 1000
 """Below this, a rank's communication costs more than its contacts save."""
 MIN_CELLS_PER_RANK = 1000
-CUTOFF_DIAMETERS = 1.0 + NEIGHBOUR_SKIN_DIAMETERS
-"""Contact distance plus skin: the narrowest slab of the box a rank can be given."""
 
 
 @dataclass(frozen=True)

@@ -34,7 +34,7 @@ def sphere_slab_fraction(centre: np.ndarray, radius: float, lo: np.ndarray, hi: 
     b = np.clip(hi - centre, -radius, radius)
 
     def cumulative(s):
-        return radius**2 * s - s**3 / 3.0
+        return radius**2 * s - s * s * s / 3.0  # s * s * s: numpy's s**3 calls pow, 20x slower
 
     return (cumulative(b) - cumulative(a)) / (4.0 / 3.0 * radius**3)
 

@@ -40,6 +40,9 @@ from ..scene import Scene
 
 NEIGHBOUR_SKIN_DIAMETERS = 0.5
 """Neighbour-list skin of every DEM, in particle diameters (the same lists, the same rebuilds)."""
+CUTOFF_DIAMETERS = 1.0 + NEIGHBOUR_SKIN_DIAMETERS
+"""Neighbour cutoff, contact distance plus skin, in diameters: the narrowest slab of the box an MPI
+rank can be given, and LIGGGHTS' neighbour bin size."""
 
 ProgressCallback = Callable[[int, int], None]
 """Called with (steps done, steps total) while a run advances."""

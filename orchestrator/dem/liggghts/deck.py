@@ -16,7 +16,7 @@ from ...placement import FROZEN_TYPE, InitialState
 from ...scene import Scene
 from ...scene.model import HertzContact
 from ...templating import render
-from ..base import NEIGHBOUR_SKIN_DIAMETERS
+from ..base import CUTOFF_DIAMETERS, NEIGHBOUR_SKIN_DIAMETERS
 from .exchange import restart_file_name
 
 DECK_FILE = "in.liggghts"
@@ -96,6 +96,7 @@ def deck_context(scene: Scene, restart_file: str | None = None, first_step: int 
         "dimension": 3,
         "boundary": ("p" if dom.periodic_x else "f", "f", zb),
         "skin_m": NEIGHBOUR_SKIN_DIAMETERS * p.diameter_m,
+        "bin_m": CUTOFF_DIAMETERS * p.diameter_m,
         "dt_s": dt,
         "model_args": model_args(scene),
         "model_keywords": model_keywords(scene),
