@@ -13,6 +13,8 @@ from .gas.clear_air import clear_air_lines
 from .dem.base import DemResult
 from .output.contacts import read_contacts
 from .output.particles import read_particles
+from .placement import FROZEN_TYPE
+from .stats.collisions import without_fixed_pairs
 from .rundir import RunDir, write_atomic
 from .scene import Scene
 
@@ -44,11 +46,26 @@ def summarise(scene: Scene, result: DemResult, wall_time_s: float) -> dict:
         out.update(measure_bed(scene, frame).as_dict())
     if result.contact_snapshots:
         cstep, cpath = result.contact_snapshots[-1]
-        contacts = read_contacts(cpath)
+        fixed = frame.id[frame.types == FROZEN_TYPE]
+        contacts = without_fixed_pairs(read_contacts(cpath), fixed)
         out["final_contacts"] = contacts.count
-        out["final_coordination_number"] = 2.0 * contacts.count / max(frame.count, 1)
+        out["final_coordination_number"] = coordination_number(contacts.count, frame.count - fixed.size,
+                                                               contacts_with_fixed(contacts, fixed))
     out.update(result.extra)
     return out
+
+
+def contacts_with_fixed(contacts, fixed_ids: np.ndarray) -> int:
+    """How many of ``contacts`` touch a fixed (frozen) grain: each counts once, for its mobile grain."""
+    if fixed_ids.size == 0 or contacts.count == 0:
+        return 0
+    return int(np.count_nonzero(np.isin(contacts.id1, fixed_ids) | np.isin(contacts.id2, fixed_ids)))
+
+
+def coordination_number(contacts: int, mobile: int, with_fixed: int = 0) -> float:
+    """Contacts per mobile grain: a contact between two mobile grains counts for both, one with a
+    fixed grain for its mobile one; contacts inside the fixed layer are left out by the caller."""
+    return (2.0 * (contacts - with_fixed) + with_fixed) / max(mobile, 1)
 
 
 def coupled_summary(scene: Scene, r: CoupledResult) -> dict:
@@ -110,6 +127,7 @@ def summary_lines(summary: dict) -> list[str]:
             lines.append(summary[key])
     if "final_contacts" in summary:
         lines.append(
-            f"contacts: {summary['final_contacts']} (coordination number {summary['final_coordination_number']:.2f})"
+            f"contacts: {summary['final_contacts']} (coordination number"
+            f" {summary['final_coordination_number']:.2f} per mobile grain)"
         )
     return lines

@@ -279,6 +279,9 @@ def test_liggghts_settles_grains_onto_a_frozen_rough_layer(liggghts_binary, tmp_
     _check_settled_on_layer(scene, tmp_path / "run")
     # the bed over the layer packs like a random disk bed
     assert 0.78 < summary["packing_fraction_area_2d"] < 0.9069 + 0.005
+    # contacts per mobile grain of a static frictional disk packing: between the isostatic counts
+    # of infinite friction (3) and none (4); the frozen layer's own contacts are not counted (3.57)
+    assert 3.0 < summary["final_coordination_number"] < 4.0
 
 
 @pytest.mark.liggghts

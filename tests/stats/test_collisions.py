@@ -76,3 +76,20 @@ def test_contacts_inside_the_fixed_surface_are_not_the_beds():
     f, n = collision_level_sums(kept, np.array([H]), D)
     assert n[0] == 2 and np.isclose(f[0], 5e-6)
     assert without_fixed_pairs(c, np.array([], dtype=int)) is c
+
+
+def test_the_coordination_number_counts_contacts_per_mobile_grain():
+    """Two mobile grains touching count for both; a mobile grain on a frozen one counts once; two
+    frozen grains touching are the fixed layer, not the bed's contacts."""
+    from orchestrator.output.contacts import ContactFrame
+    from orchestrator.stats.collisions import without_fixed_pairs
+    from orchestrator.summary import contacts_with_fixed, coordination_number
+
+    p = np.zeros((3, 3))
+    ids1, ids2 = np.array([1, 2, 900]), np.array([2, 901, 902])  # 900-902 frozen
+    c = ContactFrame(0, p, p, ids1, ids2, np.zeros(3, dtype=bool), p)
+    kept = without_fixed_pairs(c, np.arange(900, 903))
+    with_fixed = contacts_with_fixed(kept, np.arange(900, 903))
+    assert (kept.count, with_fixed) == (2, 1)
+    assert coordination_number(kept.count, 3, with_fixed) == (2 * 1 + 1) / 3
+    assert coordination_number(4, 4) == 2.0
