@@ -72,6 +72,18 @@ def mobile_floor_m(scene: Scene) -> float:
     return r if scene.walls.bottom else 0.0
 
 
+def fixed_top_m(scene: Scene) -> float:
+    """Height of the fixed surface the bed rests on: the floor (0) without a frozen bed, the cap of
+    a generated rough layer (its grains' tops), or one radius above ``bed.frozen_below_m`` (the
+    highest a frozen grain's top can start). The seed paper's "bottom of the sand bed"."""
+    bed = scene.bed
+    if bed is None:
+        return 0.0
+    if bed.rough_layer_m is not None:
+        return float(bed.rough_layer_m)
+    return float(bed.frozen_below_m) + scene.particles.radius_m
+
+
 def fill_region(scene: Scene) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
     """Bounds of particle centres: (x0, x1), (y0, y1), (z0, z1)."""
     p = scene.particles

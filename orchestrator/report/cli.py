@@ -27,6 +27,7 @@ import numpy as np
 
 from .. import __version__
 from ..errors import ResultReadError, SandstormError
+from ..placement import fixed_top_m
 from ..stats import Analysis, Options, analyse, load_run, sample_run
 from ..rundir import RunDir
 from ..stats.pipeline import grid_for
@@ -127,7 +128,7 @@ def build_report(run_dir: Path, window: Optional[Sequence[float]] = None, bins: 
     if res_short is None:
         placeholder(out / "fig09.png", "Fig. 9 generalized collision stress, short window", short_error)
         figs = [f if f.number != "9" else type(f)(f.number, f.file, f.title, f.caption, True, short_error) for f in figs]
-    found = fnd.evaluate(res, run.scene.particles.diameter_m, res_short)
+    found = fnd.evaluate(res, run.scene.particles.diameter_m, res_short, fixed_top_m(run.scene))
     opening = write_opening(run, out)
     files += [opening.picture] + [f.file for f in figs] + fnd.write_findings(found, res, out, run.scene.name)
     files += ["report.html"]

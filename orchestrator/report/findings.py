@@ -408,8 +408,12 @@ def _roughness(lv: Levels) -> float:
     return float(np.sqrt(np.mean(np.diff(F[sel]) ** 2))) if sel.sum() > 1 else float("nan")
 
 
-def fig9_10(res: Analysis, res_short: Optional[Analysis] = None) -> SeedFinding:
-    q = "F_c at the lowest level with contacts; mean F_c over the levels inside the bed (paper values x imposed/14.7)"
+def fig9_10(res: Analysis, res_short: Optional[Analysis] = None, fixed_top_m: float = 0.0) -> SeedFinding:
+    """The paper's "bottom of the sand bed" is the fixed surface: the lowest level with contacts at
+    or above ``fixed_top_m`` (the floor, or the top of a frozen layer, whose hollows hold mobile
+    grains below it)."""
+    q = ("F_c at the lowest level with contacts on or above the fixed surface; mean F_c over the levels inside"
+         " the bed (paper values x imposed/14.7)")
     lv = res.levels
     imp = res.gas.imposed_pa
     if lv is None:
@@ -420,11 +424,13 @@ def fig9_10(res: Analysis, res_short: Optional[Analysis] = None) -> SeedFinding:
     h = np.asarray(lv.height_m, float)
     F = np.asarray(lv.collision_stress.value, float)
     s = _sigma(lv.collision_stress)
-    ok = (np.asarray(lv.samples, float) >= MIN_LEVEL_CONTACTS) & np.isfinite(F)
+    fixed_h = fixed_top_m - res.surface.height_m
+    ok = (np.asarray(lv.samples, float) >= MIN_LEVEL_CONTACTS) & np.isfinite(F) & (h >= fixed_h - 1e-12)
     bed = ok & (h < 0)
     if not bed.any():
         return _row("9, 10", q, np.nan, np.nan, "Pa", "n/a", UNSURE,
-                    f"no level inside the bed holds >= {MIN_LEVEL_CONTACTS} selected contacts")
+                    f"no level between the fixed surface ({_g(fixed_h * MM)} mm) and the bed surface holds"
+                    f" >= {MIN_LEVEL_CONTACTS} selected contacts")
     scale = imp / PAPER_IMPOSED_PA
     target = PAPER_BOTTOM_COLLISION_PA * scale
     j = int(np.nonzero(ok)[0][0])
@@ -433,7 +439,8 @@ def fig9_10(res: Analysis, res_short: Optional[Analysis] = None) -> SeedFinding:
     hi_t = PAPER_BED_COLLISION_PA[1] * scale * (1 + COLLISION_REL_TOL)
     m, ms = float(np.mean(F[bed])), float(np.mean(s[bed]))
     v_mean = _all(at_least(m, ms, lo_t), at_most(m, ms, hi_t))
-    why = (f"F_c = {_pm(F[j], s[j], 'Pa')} at the lowest level ({_g(h[j] * MM)} mm) vs {_g(target)} ± {_g(COLLISION_REL_TOL * target, 2)} Pa;"
+    why = (f"F_c = {_pm(F[j], s[j], 'Pa')} at the lowest level on the fixed surface ({_g(h[j] * MM)} mm; the"
+           f" surface at {_g(fixed_h * MM)} mm) vs {_g(target)} ± {_g(COLLISION_REL_TOL * target, 2)} Pa;"
            f" bed mean {_pm(m, ms, 'Pa')} vs {_g(lo_t, 2)}-{_g(hi_t, 2)} Pa")
     if res_short is not None and res_short.levels is not None:
         rough = [_roughness(r.levels) for r in (res_short, res)]
@@ -485,10 +492,12 @@ def fig12(res: Analysis) -> SeedFinding:
                 _all(v_fit, v_creep), why)
 
 
-def evaluate(res: Analysis, diameter_m: float, res_short: Optional[Analysis] = None) -> list[SeedFinding]:
-    """Every finding of PHYSICS.md section 6 against one analysis (``stats.analyse``'s result)."""
+def evaluate(res: Analysis, diameter_m: float, res_short: Optional[Analysis] = None,
+             fixed_top_m: float = 0.0) -> list[SeedFinding]:
+    """Every finding of PHYSICS.md section 6 against one analysis (``stats.analyse``'s result);
+    ``fixed_top_m``: the height of the fixed surface the bed rests on (``placement.fixed_top_m``)."""
     return [fig3(res, diameter_m), fig4(res), fig5(res), fig6(res), fig7(res), fig8(res),
-            fig9_10(res, res_short), fig12(res)]
+            fig9_10(res, res_short, fixed_top_m), fig12(res)]
 
 
 # ------------------------------------------------------------------------------------ output
@@ -553,8 +562,9 @@ def from_store(report_dir: Path) -> tuple[list[SeedFinding], Analysis, str]:
         res = Analysis.from_dict(read_results(h5, "results/main"))
         short = Analysis.from_dict(read_results(h5, "results/short")) if "results/short" in h5 else None
         diameter_m = float(h5["grid"].attrs["diameter_m"])
+        fixed = float(h5["grid"].attrs.get("fixed_top_m", 0.0))
         name = h5.attrs.get("scene.name", "")
-    return evaluate(res, diameter_m, short), res, str(name)
+    return evaluate(res, diameter_m, short, fixed), res, str(name)
 
 
 def summary_lines(findings: list[SeedFinding]) -> list[str]:

@@ -26,7 +26,7 @@ from ..gas.closure import KAPPA as FALLBACK_KAPPA
 from ..gas.closure import log_law_kappa
 from ..output.contacts import read_contacts
 from ..output.particles import read_particles
-from ..placement import FROZEN_TYPE
+from ..placement import FROZEN_TYPE, fixed_top_m
 from . import balance as bal
 from .airstress import air_row, gas_grid
 from .loglaw import fit_log_law, fit_log_law_many
@@ -81,6 +81,7 @@ def geometry(run: RunData) -> dict:
         "length_x_m": sc.domain.length_x_m,
         "depth_m": sc.depth_m,
         "area_m2": run.area_m2,
+        "fixed_top_m": fixed_top_m(sc),
     }
 
 

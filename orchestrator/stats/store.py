@@ -4,7 +4,8 @@ Layout::
 
     /                       attrs: run_json (run.json text), scene.<section>.<key> (every scene
                             parameter, null as "null"), derived.<key>, sandstorm_version
-    /grid                   attrs: height_m, bins, width_m, diameter_m, length_x_m, depth_m
+    /grid                   attrs: height_m, bins, width_m, diameter_m, length_x_m, depth_m,
+                            fixed_top_m (the fixed surface the bed rests on)
     /samples                one row per particle snapshot (appended while reading)
         time_s, step, outside, flux_total, y_mean, kinetic_energy, has_contacts, contacts
         moments/<name>      (snapshots, bins) for each name of sampling.MOMENTS

@@ -200,6 +200,24 @@ def test_collision_stress_at_the_paper_values_holds():
     assert fnd.fig9_10(base_res(levels=lv2, gas={"present": True, "imposed_pa": IMPOSED})).holds == fnd.NO
 
 
+def test_collision_stress_at_the_bottom_is_read_on_the_fixed_surface():
+    """Over a frozen layer 1 mm thick the lowest contacts lie in its hollows, below its top: the
+    bed's bottom is the layer's top, not the lowest level with contacts."""
+    h = np.linspace(-Y_S, 0.005, 141)
+    layer_top = 0.001  # above the floor; the surface is Y_S above it
+    F = np.where(h < 0, 4.5, 0.0)
+    F[h < layer_top - Y_S] = 0.3  # a few mobile grains lodged in the layer's hollows
+    at_top = np.nonzero(h >= layer_top - Y_S)[0][:3]
+    F[at_top] = 13.0
+    lv = {"height_m": h, "samples": np.where(h < 0, 500.0, 0.0), "collision_stress": prof(F, 0.2)}
+    res = base_res(levels=lv, gas={"present": True, "imposed_pa": IMPOSED})
+    on_floor = fnd.fig9_10(res)
+    on_layer = fnd.fig9_10(res, fixed_top_m=layer_top)
+    assert on_floor.holds == fnd.NO and math.isclose(on_floor.value, 0.3)
+    assert on_layer.holds == fnd.YES and math.isclose(on_layer.value, 13.0)
+    assert "the surface at -4 mm" in on_layer.why
+
+
 # ------------------------------------------------------------------------------------ Fig. 12
 LAMBDA_M = 0.005
 BED_TOP = 0.02  # a bed thicker than the grains' tail, as the surface criterion expects
