@@ -91,6 +91,8 @@ def coupled_summary(scene: Scene, r: CoupledResult) -> dict:
         "q_samples": int(len(q)),
         "q_std_second_half_kg_m_s": float(np.std(q[late])),
         "watchdog": r.watchdog.as_dict() if getattr(r, "watchdog", None) is not None else None,
+        "ended_at_rest_s": r.fluid_steps * scene.coupling.fluid_dt_s if r.at_rest_from_s is not None else None,
+        "at_rest_from_s": r.at_rest_from_s,
     }
 
 
@@ -122,6 +124,9 @@ def summary_lines(summary: dict) -> list[str]:
             f" kg/m/s at the end, {summary['transport_rate_mean_second_half_kg_m_s']:.4g} on average over the"
             f" second half (transport.csv); momentum exchange balanced to {summary['max_momentum_imbalance']:.1e}"
         )
+    if summary.get("ended_at_rest_s") is not None:
+        lines.append(f"ended early at t = {summary['ended_at_rest_s']:.4g} s: the bed at rest from"
+                     f" {summary['at_rest_from_s']:.4g} s (|Q| < 1e-6 kg/m/s; coupling.stop_at_rest_s)")
     for key in ("saltation_line", "wind_line"):
         if key in summary:
             lines.append(summary[key])

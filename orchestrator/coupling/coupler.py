@@ -14,7 +14,9 @@ The per-particle work of 1 and 3 runs where the particles are
 here for a DEM that hands its particles over (``orchestrator.coupling.local``). Both codes
 therefore see the same exchange whichever DEM is used, and the coupler deals in cells only. The live sand
 transport rate Q(t) = sum m_p u_p,x / (L_x depth) is shown in the progress line and
-written to ``transport.csv`` (rewritten, atomically, at every particle output).
+written to ``transport.csv`` (rewritten, atomically, at every particle output). With
+``coupling.stop_at_rest_s`` the run ends early once its bed has been at rest that long
+(``orchestrator.coupling.rest``).
 
 The watchdog (``orchestrator.watchdog``) checks every exchanged state: the particle census
 (finite states and drag forces, count, box, speed bound), void fraction (bounded cells
@@ -62,6 +64,7 @@ from ..watchdog import Watchdog, WatchdogReport
 from .local import LocalParticles
 from .momentum import lag_carry, momentum_imbalance
 from .particle_side import StepReply, held
+from .rest import RestWatch
 
 STOP_GRACE_S = 5.0
 MOMENTUM_TOLERANCE = 1e-9
@@ -91,6 +94,8 @@ class CoupledResult:
     max_momentum_imbalance: float
     bounded_cells_max: int
     watchdog: Optional[WatchdogReport] = None
+    at_rest_from_s: Optional[float] = None
+    """set when the run ended early at rest (``coupling.stop_at_rest_s``): |Q| small from then on"""
 
 
 def transport_rate(scene: Scene, sum_vx_m_s: float) -> float:
@@ -253,6 +258,7 @@ def run_coupled(
         max_momentum_imbalance=state.worst,
         bounded_cells_max=state.bounded_max,
         watchdog=loop.watch.report,
+        at_rest_from_s=loop.rest.since_s if loop.ended_at_rest else None,
     )
 
 
@@ -273,6 +279,8 @@ class CouplerLoop:
         self.two_d = scene.domain.dimension == "2d"
         self.n = state.step
         """the fluid step in progress (named in failure.txt)"""
+        self.rest = RestWatch(scene.coupling.release_s, scene.coupling.stop_at_rest_s)
+        self.ended_at_rest = False
 
     def run(self, t_start: float, restore: Optional[Path]) -> None:
         """Start both solvers, run every fluid step of the segment, stop both."""
@@ -283,6 +291,8 @@ class CouplerLoop:
             t0 = time.perf_counter()
             self.after_step(n)
             self.timing.bookkeeping_s += time.perf_counter() - t0
+            if self.ended_at_rest:
+                break
         self.peer.stop()
         self.gas.stop()
 
@@ -355,6 +365,7 @@ class CouplerLoop:
             self.state.rows.append((n * self.dt_f, q))
             if self.live is not None:
                 self.live["Q"] = q
+            self.ended_at_rest = self.rest.sample(n * self.dt_f, q) and n < self.cadence.last
         if self.cadence.writes_csv(n):
             _write_transport(self.run_dir, self.state.transport())
         if self.cadence.checkpoints(n):

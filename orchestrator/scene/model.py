@@ -334,6 +334,10 @@ class Coupling(_Frozen):
         0.0, description="the grains are held against the wind until this time (no drag on them; the gas"
         " feels them as a bed at rest and settles to its own profile over it), then released"
     )
+    stop_at_rest_s: Optional[Positive] = Field(
+        None, description="end the run once |Q| has stayed below 1e-6 kg/m/s (a bed at rest) for this long"
+        " after the release (threshold studies: a bed at rest stays at rest); default: run to the end"
+    )
 
     @model_validator(mode="after")
     def _check(self) -> "Coupling":

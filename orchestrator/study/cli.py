@@ -22,13 +22,14 @@ from pathlib import Path
 from typing import Optional
 
 from ..errors import SandstormError
+from ..rundir import RunDir
 from ..runlock import RunLock
 from .metrics import QOIS, Estimate, RunMetrics
 from .plan import Point, plan
 from .plot import PLOT_FILE, plot_pareto
 from .runner import RUN_DIR, PointRun, finished_points, run_points
 from .spec import Study, load_study
-from .table import Row, build_rows, describe, recommendations, table_lines, write_csv
+from .table import AT_REST, Row, build_rows, describe, recommendations, table_lines, write_csv
 
 CSV_FILE = "study.csv"
 JSON_FILE = "study.json"
@@ -86,8 +87,8 @@ def _study_in(study: Study, points: list[Point], study_file: Path, out_dir: Path
     except KeyboardInterrupt:
         print("interrupted: sweep points stopped, outputs written so far kept", file=sys.stderr)
         return EXIT_INTERRUPTED
-    metrics, notes = analyse_points(study, points, runs, out_dir)
-    rows = build_rows(points, runs, metrics, notes)
+    metrics, notes, rested = analyse_points(study, points, runs, out_dir)
+    rows = build_rows(points, runs, metrics, notes, rested)
     advice = recommendations(rows)
     for line in table_lines(rows) + ["cheapest settings indistinguishable from the reference:"] + advice:
         _echo(line)
@@ -96,7 +97,7 @@ def _study_in(study: Study, points: list[Point], study_file: Path, out_dir: Path
     _write_json(study, rows, out_dir / JSON_FILE)
     plot_pareto(rows, out_dir / PLOT_FILE, title=f"study {study.name}: accuracy against wall time")
     _echo(f"[study] wrote {out_dir / CSV_FILE}, {out_dir / JSON_FILE}, {out_dir / MD_FILE}, {out_dir / PLOT_FILE}")
-    bad = [r for r in rows if r.status not in ("ok", "reused", "analysed")]
+    bad = [r for r in rows if r.status not in ("ok", "reused", "analysed", AT_REST)]
     if bad:
         _echo(f"[study] {len(bad)} setting(s) without results: " + ", ".join(r.point.label for r in bad))
         return EXIT_POINT_FAILED
@@ -104,11 +105,13 @@ def _study_in(study: Study, points: list[Point], study_file: Path, out_dir: Path
 
 
 def analyse_points(study: Study, points: list[Point], runs: dict[str, PointRun],
-                   out_dir: Path) -> tuple[dict[str, dict[str, Estimate]], dict[str, str]]:
-    """QoIs of every point that has a finished run (window_s points: the reference run)."""
+                   out_dir: Path) -> tuple[dict[str, dict[str, Estimate]], dict[str, str], set[str]]:
+    """QoIs of every point that has a finished run (window_s points: the reference run), and the
+    points whose run ended early at rest (``coupling.stop_at_rest_s``): no window to analyse."""
     st = study.spec.statistics
     metrics: dict[str, dict[str, Estimate]] = {}
     notes: dict[str, str] = {}
+    rested: set[str] = set()
     ref_id = points[0].id
     readers: dict[str, RunMetrics] = {}
     for p in points:
@@ -120,6 +123,12 @@ def analyse_points(study: Study, points: list[Point], runs: dict[str, PointRun],
             if not p.needs_run:
                 notes[p.id] = f"the reference run has no results: {notes[p.id]}"
             continue
+        rest = ended_at_rest(out_dir / source / RUN_DIR)
+        if rest is not None and rest[1] < p.window_s[1]:
+            notes[p.id] = (f"at rest from {rest[0]:.4g} s, ended there at {rest[1]:.4g} s (coupling.stop_at_rest_s):"
+                           " no window to analyse")
+            rested.add(p.id)
+            continue
         try:
             if source not in readers:
                 readers[source] = RunMetrics(out_dir / source / RUN_DIR, out_dir / source, st.bins, st.replicates)
@@ -127,7 +136,17 @@ def analyse_points(study: Study, points: list[Point], runs: dict[str, PointRun],
         except (SandstormError, ValueError, OSError) as exc:
             notes[p.id] = f"analysis failed: {str(exc).splitlines()[0]}"
             _echo(f"[study] {p.label}: {notes[p.id]}")
-    return metrics, notes
+    return metrics, notes, rested
+
+
+def ended_at_rest(run_dir: Path) -> Optional[tuple[float, float]]:
+    """(at rest from, ended at) in s when the run in ``run_dir`` ended early at rest; else None."""
+    try:
+        summary = json.loads(RunDir(run_dir).summary_json.read_text())
+    except (OSError, ValueError):
+        return None
+    end = summary.get("ended_at_rest_s")
+    return (float(summary["at_rest_from_s"]), float(end)) if end is not None else None
 
 
 def _num(x: float) -> Optional[float]:

@@ -21,6 +21,9 @@ from .metrics import QOIS, Estimate, missing
 from .plan import Point
 from .runner import PointRun
 
+AT_REST = "at rest"
+"""The status of a point whose run ended early, its bed at rest (``coupling.stop_at_rest_s``)."""
+
 
 @dataclass(frozen=True)
 class Error:
@@ -54,7 +57,7 @@ def error_of(point: Estimate, ref: Estimate) -> Error:
 
 
 def build_rows(points: list[Point], runs: dict[str, PointRun], metrics: dict[str, dict[str, Estimate]],
-               notes: dict[str, str]) -> list[Row]:
+               notes: dict[str, str], rested: frozenset[str] | set[str] = frozenset()) -> list[Row]:
     ref_point = points[0]
     ref_run = runs.get(ref_point.id)
     duration = ref_point.scene.time.duration_s
@@ -64,7 +67,7 @@ def build_rows(points: list[Point], runs: dict[str, PointRun], metrics: dict[str
             r = runs.get(p.id)
             status = r.status if r else "not run"
             if r is not None and r.ok and p.id not in metrics:
-                status = "no stats"
+                status = AT_REST if p.id in rested else "no stats"
             wall, cpu, est = (r.wall_s, r.cpu_s, False) if r else (math.nan, math.nan, False)
         else:
             status = "analysed" if p.id in metrics else "not analysed"

@@ -147,6 +147,34 @@ def test_run_scene_writes_the_coupled_outputs(liggghts_binary, tmp_path):
     _opens_grains_and_gas_together(run, scene_file, series)
 
 
+def test_a_grain_at_rest_ends_the_run_early_when_asked(liggghts_binary, tmp_path):
+    """coupling.stop_at_rest_s: a grain resting on the floor in still air; the run ends 4 ms after
+    the first sample at rest, its outputs complete up to there, and says so."""
+    import json
+
+    from orchestrator.run import run_scene
+
+    from ..test_liggghts_runs import _to_toml
+
+    data = copy.deepcopy(ONE_PARTICLE)
+    data["domain"]["height_y_m"] = 0.1
+    data["particles"]["explicit"][0]["position_m"] = [0.005, 0.5 * D, 0.0]
+    data["contact"].update(kn_n_m=1500.0, kt_n_m=1500.0, gamman_kg_s=0.002, gammat_kg_s=0.002)
+    data["time"].update(dem_dt_s=2e-6, duration_s=0.02)
+    data["coupling"].update(fluid_dt_s=2e-5, stop_at_rest_s=0.004)
+    data["output"].update(particles_interval_s=0.002, thermo_interval_s=0.001)
+    scene_file = tmp_path / "rest.toml"
+    scene_file.write_text(_to_toml(data))
+    summary = run_scene(scene_file, tmp_path / "run", show_progress=False)
+    assert summary["at_rest_from_s"] == pytest.approx(0.001)
+    assert summary["ended_at_rest_s"] == pytest.approx(0.005) and summary["fluid_steps"] == 250
+    assert summary["particles_lost"] == 0 and summary["simulated_time_s"] <= 0.005 + 1e-12
+    rows = np.loadtxt(tmp_path / "run" / "transport.csv", delimiter=",", skiprows=1)
+    assert rows[-1, 0] == pytest.approx(0.005) and np.abs(rows[:, 1]).max() < 1e-6
+    assert not (tmp_path / "run" / "failure.txt").exists()
+    assert json.loads((tmp_path / "run" / "summary.json").read_text())["ended_at_rest_s"] == pytest.approx(0.005)
+
+
 def _opens_grains_and_gas_together(run, scene_file, series):
     """particles-and-gas.pvd: every snapshot with the gas of its own time, read back by VTK."""
     import pyvista as pv

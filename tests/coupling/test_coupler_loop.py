@@ -155,3 +155,46 @@ def test_cadence_of_a_scene():
     assert c.checkpoints(c.last) and not c.checkpoints(c.last - 1)
     assert not Cadence.of(scene, max_fluid_steps=5).checkpoints(5)
     assert c.samples_q(c.last) and c.writes_csv(c.csv_every)
+
+
+class StillGas(FakeGas):
+    """No wind at all: grains that start at rest stay at rest."""
+
+    def _state(self, step: int) -> GasState:
+        state = super()._state(step)
+        state.U[:] = 0.0
+        return state
+
+
+def test_a_run_at_rest_ends_early_when_asked(tmp_path):
+    from orchestrator.coupling.rest import REST_Q_KG_M_S, RestWatch
+    from orchestrator.summary import coupled_summary, summary_lines
+
+    data = coupled_bed("fake-rest", 0.5, duration=0.002)
+    data["coupling"]["stop_at_rest_s"] = 0.0005
+    scene = scene_from_dict(data)
+    gas, peer = StillGas(scene, tmp_path), FakePeer(scene, tmp_path)
+    res = run_coupled(scene, tmp_path, dem="fake", gas=gas, peer=peer)
+    q_every = Cadence.of(scene).q_every * scene.coupling.fluid_dt_s
+    # at rest from the first sample after t = 0; ended at the first sample 0.5 ms later
+    assert res.at_rest_from_s == pytest.approx(q_every)
+    assert res.fluid_steps * scene.coupling.fluid_dt_s == pytest.approx(q_every + 0.0005, abs=q_every)
+    assert res.fluid_steps < scene.fluid_steps and gas.stopped and peer.stop_timeouts == [30.0]
+    assert not RunDir(tmp_path).failure_txt.exists()
+    summary = coupled_summary(scene, res)
+    summary.update(simulated_time_s=0.0, fluid_steps=res.fluid_steps, max_momentum_imbalance=0.0,
+                   scene="fake-rest", solver="fake", steps=0, wall_time_s=0.0, particles_start=1,
+                   particles_end=1, particles_lost=0, final_kinetic_energy_j=0.0, final_max_speed_m_s=0.0)
+    assert any(line.startswith("ended early at t = ") for line in summary_lines(summary))
+    # without the setting the same still bed runs to the end
+    (tmp_path / "full").mkdir()
+    res_full = run_coupled(scene_from_dict({**data, "coupling": {**data["coupling"], "stop_at_rest_s": None}}),
+                           tmp_path / "full", dem="fake", max_fluid_steps=scene.fluid_steps,
+                           gas=StillGas(scene, tmp_path / "full"), peer=FakePeer(scene, tmp_path / "full"))
+    assert res_full.fluid_steps == scene.fluid_steps and res_full.at_rest_from_s is None
+    # moving again resets the rest; held grains are not at rest yet
+    w = RestWatch(release_s=0.1, for_s=0.2)
+    assert not w.sample(0.05, 0.0) and w.since_s is None
+    assert not w.sample(0.2, 0.5 * REST_Q_KG_M_S) and w.since_s == 0.2
+    assert not w.sample(0.3, 2 * REST_Q_KG_M_S) and w.since_s is None
+    assert not w.sample(0.4, 0.0) and w.sample(0.6, 0.0)
