@@ -50,4 +50,7 @@ def scene_toml(scene, header: str = "") -> str:
     """TOML text that loads back to ``scene`` (fields left at None are omitted), after a
     ``#`` comment of ``header``."""
     comment = "".join(f"# {ln}\n" for ln in header.splitlines())
-    return comment + to_toml(scene.model_dump(mode="json", exclude_none=True))
+    data = scene.model_dump(mode="json", exclude_none=True)
+    if not data["particles"].get("explicit"):
+        data["particles"].pop("explicit", None)  # only placement = "explicit" has entries
+    return comment + to_toml(data)
