@@ -81,7 +81,7 @@ def measure_bed(scene: Scene, frame: ParticleFrame) -> BedMeasure:
     bulk = (centres > 1.0 * d) & (centres < surface - 2.0 * d)
     if bulk.sum() < 1:
         bulk = (centres < surface) & occupied
-    pf = float(phi[bulk].mean())
+    pf = float(phi[bulk].mean()) if bulk.any() else float("nan")  # no bed (grains in the air): no packing
     pf_std = float(phi[bulk].std(ddof=1)) if bulk.sum() > 1 else float("nan")
     area = 1.5 * pf if scene.domain.dimension == "2d" else None
     return BedMeasure(edges, phi, surface, pf, pf_std, area)
