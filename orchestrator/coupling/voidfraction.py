@@ -120,8 +120,9 @@ def _axis_weights(edges, coords, r, periodic_length=None):
 
 def volume_shares(mesh, pos, r) -> sparse.csr_matrix:
     """(N, n_cells) fraction of each sphere's volume in each cell: the product of its exact
-    sphere-slab fractions along x, y (and z); duplicate entries (a sphere wider than the mesh
-    along an axis) are summed."""
+    sphere-slab fractions along x, y (and z). Every row holds the same number of entries (zeros
+    included, and repeated cells where a sphere is wider than the mesh along an axis: products and
+    sums add them), so the matrix is built row by row in place, with no sort."""
     n = pos.shape[0]
     ix, wx = _axis_weights(mesh.x_edges, pos[:, 0], r, periodic_length=mesh.x_edges[-1])
     iy, wy = _axis_weights(mesh.y_edges, pos[:, 1], r)
@@ -131,7 +132,6 @@ def volume_shares(mesh, pos, r) -> sparse.csr_matrix:
         iz, wz = np.zeros((n, 1), int), np.ones((n, 1))
     cell = (iz[:, None, None, :] * mesh.ny + iy[:, None, :, None]) * mesh.nx + ix[:, :, None, None]
     weight = wx[:, :, None, None] * wy[:, None, :, None] * wz[:, None, None, :]
-    rows = np.broadcast_to(np.arange(n)[:, None, None, None], cell.shape)
-    keep = weight.ravel() > 0
-    return sparse.csr_matrix((weight.ravel()[keep], (rows.ravel()[keep], cell.ravel()[keep])),
-                             shape=(n, mesh.n_cells))
+    per_row = cell[0].size if n else 0
+    indptr = np.arange(n + 1) * per_row
+    return sparse.csr_matrix((weight.reshape(-1), cell.reshape(-1), indptr), shape=(n, mesh.n_cells))
