@@ -31,4 +31,12 @@ for p in reference seed-2010 seed-2011; do
     *) args+=("$r:box 0.1 m long, seed ${p#seed-}:same study; point $p");;
   esac
 done
+for p in reference friction_velocity_m_s-0.5; do
+  r=runs/threshold-length-sweep/$p/run
+  [ -f $r/transport.csv ] || continue
+  case $p in
+    reference) args+=("$r:box 0.1 m long at u* = 0.45:sandstorm study $T/length-0.1m-sweep.toml --out runs/threshold-length-sweep  # point reference");;
+    *) args+=("$r:box 0.1 m long at u* = 0.5:same study; point $p");;
+  esac
+done
 .venv/bin/python $T/table.py "${args[@]}"
