@@ -35,8 +35,8 @@ for p in reference friction_velocity_m_s-0.5; do
   r=runs/threshold-length-sweep/$p/run
   [ -f $r/transport.csv ] || continue
   case $p in
-    reference) args+=("$r:box 0.1 m long at u* = 0.45:sandstorm study $T/length-0.1m-sweep.toml --out runs/threshold-length-sweep  # point reference");;
-    *) args+=("$r:box 0.1 m long at u* = 0.5:same study; point $p");;
+    reference) args+=("$r:box 0.1 m long at u* = 0.45:sandstorm study $T/length-0.1m-sweep.toml --out runs/threshold-length-sweep  # point reference; continued to 3.5 s (see section 8)");;
+    *) args+=("$r:box 0.1 m long at u* = 0.5:same study; point $p; continued to 3.5 s");;
   esac
 done
 .venv/bin/python $T/table.py "${args[@]}"
