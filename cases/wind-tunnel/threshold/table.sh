@@ -39,4 +39,12 @@ for p in reference friction_velocity_m_s-0.5; do
     *) args+=("$r:box 0.1 m long at u* = 0.5:same study; point $p; continued to 3.5 s");;
   esac
 done
+for p in reference seed-2011; do
+  r=runs/threshold-seeds-0.45/$p/run
+  [ -f $r/transport.csv ] || continue
+  case $p in
+    reference) args+=("$r:box 0.1 m long at u* = 0.45, seed 2010:sandstorm study $T/seeds-0.45.toml --out runs/threshold-seeds-0.45  # point reference");;
+    *) args+=("$r:box 0.1 m long at u* = 0.45, seed ${p#seed-}:same study; point $p");;
+  esac
+done
 .venv/bin/python $T/table.py "${args[@]}"
