@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .bed import measure_bed
+from .coupling.rest import REST_Q_KG_M_S
 from .gas.clear_air import clear_air_lines
 from .dem.base import DemResult
 from .output.contacts import read_contacts
@@ -126,7 +127,7 @@ def summary_lines(summary: dict) -> list[str]:
         )
     if summary.get("ended_at_rest_s") is not None:
         lines.append(f"ended early at t = {summary['ended_at_rest_s']:.4g} s: the bed at rest from"
-                     f" {summary['at_rest_from_s']:.4g} s (|Q| < 1e-6 kg/m/s; coupling.stop_at_rest_s)")
+                     f" {summary['at_rest_from_s']:.4g} s (|Q| < {REST_Q_KG_M_S:g} kg/m/s; coupling.stop_at_rest_s)")
     for key in ("saltation_line", "wind_line"):
         if key in summary:
             lines.append(summary[key])

@@ -24,13 +24,14 @@ from pathlib import Path
 import numpy as np
 
 from orchestrator.bed import measure_bed
+from orchestrator.coupling.rest import REST_Q_KG_M_S
 from orchestrator.output.particles import particle_files, read_particles
 from orchestrator.scene import scene_from_dict
 
 TIMES = (0.1, 0.2, 0.3, 0.5, 1.0, 1.5, 2.0)
 HALF = 0.05
 SUSTAINED = 1e-3
-REST = 1e-6
+REST = REST_Q_KG_M_S
 DECAYING = 0.3
 
 

@@ -23,28 +23,16 @@ for r in runs/threshold-dt4e-5 runs/threshold-length-0.1 runs/threshold-launched
     *dt4e-5) args+=("$r:fluid step 4e-5 s (25 DEM steps):sandstorm run $T/fluid-dt-4e-5.toml --out $r");;
   esac
 done
-for p in reference seed-2010 seed-2011; do
-  r=runs/threshold-seeds-0.4/$p/run
-  [ -f $r/transport.csv ] || continue
-  case $p in
-    reference) args+=("$r:box 0.1 m long, seed 2009 (third run):sandstorm study $T/seeds-0.4.toml --out runs/threshold-seeds-0.4  # point reference");;
-    *) args+=("$r:box 0.1 m long, seed ${p#seed-}:same study; point $p");;
-  esac
-done
-for p in reference friction_velocity_m_s-0.5; do
-  r=runs/threshold-length-sweep/$p/run
-  [ -f $r/transport.csv ] || continue
-  case $p in
-    reference) args+=("$r:box 0.1 m long at u* = 0.45:sandstorm study $T/length-0.1m-sweep.toml --out runs/threshold-length-sweep  # point reference; continued to 3.5 s (see section 8)");;
-    *) args+=("$r:box 0.1 m long at u* = 0.5:same study; point $p; continued to 3.5 s");;
-  esac
-done
-for p in reference seed-2011; do
-  r=runs/threshold-seeds-0.45/$p/run
-  [ -f $r/transport.csv ] || continue
-  case $p in
-    reference) args+=("$r:box 0.1 m long at u* = 0.45, seed 2010:sandstorm study $T/seeds-0.45.toml --out runs/threshold-seeds-0.45  # point reference");;
-    *) args+=("$r:box 0.1 m long at u* = 0.45, seed ${p#seed-}:same study; point $p");;
-  esac
-done
+# a row for a study point's run, when it ran: point RUN_DIR VARIANT COMMAND
+point() { [ -f "$1/transport.csv" ] && args+=("$1:$2:$3") || true; }
+S=runs/threshold-seeds-0.4
+point $S/reference/run "box 0.1 m long, seed 2009 (third run)" "sandstorm study $T/seeds-0.4.toml --out $S  # point reference"
+point $S/seed-2010/run "box 0.1 m long, seed 2010" "same study; point seed-2010"
+point $S/seed-2011/run "box 0.1 m long, seed 2011" "same study; point seed-2011"
+S=runs/threshold-length-sweep
+point $S/reference/run "box 0.1 m long at u* = 0.45" "sandstorm study $T/length-0.1m-sweep.toml --out $S  # point reference; continued to 3.5 s (see section 8)"
+point $S/friction_velocity_m_s-0.5/run "box 0.1 m long at u* = 0.5" "same study; point friction_velocity_m_s-0.5; continued to 3.5 s"
+S=runs/threshold-seeds-0.45
+point $S/reference/run "box 0.1 m long at u* = 0.45, seed 2010" "sandstorm study $T/seeds-0.45.toml --out $S  # point reference"
+point $S/seed-2011/run "box 0.1 m long at u* = 0.45, seed 2011" "same study; point seed-2011"
 .venv/bin/python $T/table.py "${args[@]}"
