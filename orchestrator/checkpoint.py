@@ -42,8 +42,9 @@ from .scene import Scene
 PREVIOUS_DIR = RunDir.CHECKPOINT_PREVIOUS
 INFO_FILE = "checkpoint.json"
 COUPLER_FILE = "coupler.npz"
-MAY_DIFFER = (("time", "duration_s"), ("output", "checkpoint_interval_s"))
-"""Scene fields a restart may change: the run's end and how often it checkpoints."""
+MAY_DIFFER = (("time", "duration_s"), ("output", "checkpoint_interval_s"), ("gas", "solver"))
+"""Scene fields a restart may change: the run's end, how often it checkpoints and the gas's
+solver tolerances."""
 SNAPSHOT = re.compile(r"^(particles|particles_boundingBox|contacts)_(\d+)\.(vtp|vtr|txt)$")
 
 
@@ -69,7 +70,7 @@ def comparable(scene: Scene) -> dict:
     """The scene as JSON without the fields a restart may change."""
     d = scene.model_dump(mode="json")
     for section, key in MAY_DIFFER:
-        d.get(section, {}).pop(key, None)
+        (d.get(section) or {}).pop(key, None)
     return d
 
 
@@ -161,8 +162,9 @@ def for_restart(run_dir: Path, scene: Scene, dem: str) -> tuple[Path, Checkpoint
     changed = sorted(_differences(info.scene, now))
     if changed:
         shown = "; ".join(changed[:4]) + ("; ..." if len(changed) > 4 else "")
+        allowed = ", ".join(f"{section}.{key}" for section, key in MAY_DIFFER)
         raise RestartError(f"{directory}: the scene differs from the checkpointed run ({shown}); only"
-                           " time.duration_s and output.checkpoint_interval_s may change on a restart")
+                           f" {allowed} may change on a restart")
     finished = RunDir(run_dir).summary_json.is_file()
     if scene.time.steps < info.dem_step or (scene.time.steps == info.dem_step and finished):
         raise RestartError(f"{directory}: the checkpoint is at t = {info.time_s:g} s (DEM step {info.dem_step});"

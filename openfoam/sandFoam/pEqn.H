@@ -31,8 +31,14 @@
 
     const surfaceScalarField Dp("Dp", alphaf*alpharAUf);
 
+    // finalInnerIter() is true only inside the last non-orthogonal corrector
+    // of the last PISO corrector: remembered for the continuity report below
+    bool finalInner = false;
+
     while (pimple.correctNonOrthogonal())
     {
+        finalInner = pimple.finalInnerIter();
+
         fvScalarMatrix pEqn
         (
             fvm::laplacian(Dp, p) == fvc::div(alphaPhiHbyA) + dAlphadt
@@ -56,7 +62,7 @@
     // interstitial flux for the turbulence model
     phi = alphaPhi/alphaf;
 
-    if (pimple.finalInnerIter() && logThisStep)
+    if (finalInner && logThisStep)
     {
         const volScalarField contErr(dAlphadt + fvc::div(alphaPhi));
         const scalar sumLocal =

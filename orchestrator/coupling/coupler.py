@@ -310,6 +310,8 @@ class CouplerLoop:
         self.check_particles(n0)
         if restore is None:
             self.state.rows.append((0.0, transport_rate(self.scene, self.reply.census.sum_vx_m_s)))
+        else:
+            self.rest.replay(self.state.rows)
 
     def step(self, n: int) -> _Phases:
         """One fluid step, either schedule: the gas with the particles' feed, then the particle side

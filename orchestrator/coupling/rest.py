@@ -33,3 +33,9 @@ class RestWatch:
         if self.since_s is None:
             self.since_s = t_s
         return self.for_s is not None and t_s - self.since_s >= self.for_s * (1.0 - 1e-9)  # round-off of n dt
+
+    def replay(self, rows) -> None:
+        """Follow the (t, Q) samples of the run so far (a restart), so that a rest that began
+        before the checkpoint counts from its true start."""
+        for t_s, q in rows:
+            self.sample(t_s, q)

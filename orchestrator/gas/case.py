@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Literal, Mapping, Optional, Union
 
@@ -73,6 +73,16 @@ class CaseOptions:
     solver: SolverControls = field(default_factory=SolverControls)
 
 
+def scene_controls(scene: Scene) -> SolverControls:
+    """The solver controls of a coupled or gas-only case: the defaults with the scene's
+    ``[gas.solver]`` tolerances."""
+    given = scene.gas.solver if scene.gas is not None else None
+    if given is None:
+        return SolverControls()
+    changed = {"p_tolerance": given.pressure_tolerance, "u_tolerance": given.velocity_tolerance}
+    return replace(SolverControls(), **{k: v for k, v in changed.items() if v is not None})
+
+
 def case_options(
     scene: Scene,
     mode: Mode = "coupled",
@@ -116,7 +126,7 @@ def case_options(
         application=application,
         start_time=start_time,
         k_epsilon=k_epsilon or KEpsilonCoeffs(),
-        solver=solver or SolverControls(),
+        solver=solver or scene_controls(scene),
     )
 
 

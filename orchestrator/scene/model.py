@@ -261,6 +261,19 @@ class GasMesh(_Frozen):
         return self.cells_y + (self.bed_zone_cells or 0)
 
 
+class GasSolver(_Frozen):
+    """Tolerances of sandFoam's linear solves, OpenFOAM's normalised residuals (fvSolution's
+    ``tolerance``); unset: the defaults of ``orchestrator.gas.case.SolverControls``. A restart
+    may change them (docs/coupling-speed.md measures what they cost and change)."""
+
+    pressure_tolerance: Optional[Annotated[float, Field(gt=0, le=1e-3)]] = Field(
+        None, description="the pressure equation's last corrector converges to this (default 1e-8)"
+    )
+    velocity_tolerance: Optional[Annotated[float, Field(gt=0, le=1e-3)]] = Field(
+        None, description="U (and k, epsilon) in the final solve converge to this (default 1e-9)"
+    )
+
+
 class Gas(_Frozen):
     density_kg_m3: Positive = 1.2
     viscosity_pa_s: Positive = 1.785e-5
@@ -288,6 +301,9 @@ class Gas(_Frozen):
         None, description="gas-only scenes (no [coupling]): the gas's time step; coupled scenes use coupling.fluid_dt_s"
     )
     mesh: GasMesh = Field(description="a [gas.mesh] table: cells_x, cells_y, ...")
+    solver: Optional[GasSolver] = Field(
+        None, description="a [gas.solver] table: pressure_tolerance, velocity_tolerance (default: 1e-8, 1e-9)"
+    )
 
     @model_validator(mode="after")
     def _check(self) -> "Gas":

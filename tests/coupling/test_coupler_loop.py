@@ -198,3 +198,16 @@ def test_a_run_at_rest_ends_early_when_asked(tmp_path):
     assert not w.sample(0.2, 0.5 * REST_Q_KG_M_S) and w.since_s == 0.2
     assert not w.sample(0.3, 2 * REST_Q_KG_M_S) and w.since_s is None
     assert not w.sample(0.4, 0.0) and w.sample(0.6, 0.0)
+
+
+def test_a_rest_that_began_before_a_checkpoint_counts_from_its_start():
+    """A restart replays the run's Q samples: the rest is not counted again from the checkpoint."""
+    from orchestrator.coupling.rest import REST_Q_KG_M_S, RestWatch
+
+    rows = [(0.0, 1.0), (0.1, 0.3), (0.2, 0.1 * REST_Q_KG_M_S), (0.3, 0.0)]  # at rest from 0.2 s
+    w = RestWatch(release_s=0.05, for_s=0.25)
+    w.replay(rows)
+    assert w.since_s == 0.2
+    assert not w.sample(0.4, 0.0) and w.sample(0.45, 0.0)
+    fresh = RestWatch(release_s=0.05, for_s=0.25)  # without the replay the rest would start at 0.4 s
+    assert not fresh.sample(0.4, 0.0) and not fresh.sample(0.45, 0.0)

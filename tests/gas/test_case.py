@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from gas_scenes import gas_scene
-from orchestrator.errors import SetupError
+from orchestrator.errors import SceneError, SetupError
 from orchestrator.gas import case as case_mod
 from orchestrator.gas import case_options, render_case
 from orchestrator.gas.mesh import block_mesh, graded_edges
@@ -126,3 +126,39 @@ def test_build_script_is_cached_and_fast():
     t0 = time.perf_counter()
     subprocess.run([str(ROOT / "scripts" / "build-openfoam-app.sh")], check=True, capture_output=True)
     assert time.perf_counter() - t0 < 1.0
+
+
+def test_gas_solver_tolerances_reach_fvsolution_and_bad_ones_are_refused():
+    base = gas_scene(turbulence="k-epsilon", u_star=0.5)
+    default = render_case(base)["system/fvSolution"]
+    data = base.model_dump(mode="json")
+    data["gas"]["solver"] = {"pressure_tolerance": 1e-6}
+    from orchestrator.scene import scene_from_dict
+    loose = render_case(scene_from_dict(data))["system/fvSolution"]
+
+    def tolerances(text):
+        return [float(x) for x in re.findall(r"^\s*tolerance\s+(\S+);", text, re.M)]
+
+    assert tolerances(default) == [1e-8, 1e-9]
+    assert tolerances(loose) == [1e-6, 1e-9]  # only the pressure's changed
+    data["gas"]["solver"] = {"pressure_tolerance": 0.0}
+    with pytest.raises(SceneError, match=r"gas\.solver\.pressure_tolerance = 0\.0: input should be greater than 0"):
+        scene_from_dict(data)
+    data["gas"]["solver"] = {"velocity_tolerance": 0.1}
+    with pytest.raises(SceneError, match=r"gas\.solver\.velocity_tolerance = 0\.1"):
+        scene_from_dict(data)
+
+
+def test_a_restart_may_change_the_solver_tolerances_but_not_the_gas():
+    from orchestrator import checkpoint
+    from orchestrator.scene import scene_from_dict
+
+    base = gas_scene(turbulence="k-epsilon", u_star=0.5)
+    data = base.model_dump(mode="json")
+    data["gas"]["solver"] = {"pressure_tolerance": 1e-6}
+    assert checkpoint.comparable(scene_from_dict(data)) == checkpoint.comparable(base)
+    data["gas"]["viscosity_pa_s"] = 2e-5
+    assert checkpoint.comparable(scene_from_dict(data)) != checkpoint.comparable(base)
+    dry = base.model_dump(mode="json")
+    dry["gas"] = dry["coupling"] = None
+    assert checkpoint.comparable(scene_from_dict(dry))["gas"] is None
