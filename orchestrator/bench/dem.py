@@ -50,25 +50,32 @@ TARGET_SLOPE = 1.15
 TARGET_BYTES_PER_PARTICLE = 2048
 
 
+def seed_grains_scene(name: str, description: str, width_m: float, height_m: float, n: int, steps: int,
+                      walls: dict) -> Scene:
+    """A dry 2D periodic box of the seed's grains and linear contacts, dt = 2e-6 s, ``steps`` long."""
+    dt = 2.0e-6
+    return Scene.model_validate({
+        "name": name,
+        "description": description,
+        "domain": {"dimension": "2d", "length_x_m": width_m, "height_y_m": height_m, "periodic_x": True},
+        "particles": {"count": n, "diameter_m": D, "density_kg_m3": 2650.0, "placement": "lattice"},
+        "contact": {"law": "hooke/stiffness", "kn_n_m": 1500.0, "kt_n_m": 1500.0, "gamman_kg_s": 0.002,
+                    "gammat_kg_s": 0.002, "friction": 0.4},
+        "gravity": {"acceleration_m_s2": 9.81},
+        "walls": walls,
+        "time": {"dem_dt_s": dt, "duration_s": steps * dt},
+        "output": {"particles_interval_s": steps * dt, "thermo_interval_s": steps * dt},
+    })
+
+
 def bench_scene(n_target: int, steps: int) -> tuple[Scene, InitialState]:
     cols = max(2, int(round(n_target / ROWS)))
     n = cols * ROWS
     s = SPACING * D
     width = cols * s
     height = 60 * D
-    dt = 2.0e-6
-    scene = Scene.model_validate({
-        "name": f"bench-bed-{n}",
-        "description": "hexagonal 2D bed for the DEM benchmark",
-        "domain": {"dimension": "2d", "length_x_m": width, "height_y_m": height, "periodic_x": True},
-        "particles": {"count": n, "diameter_m": D, "density_kg_m3": 2650.0, "placement": "lattice"},
-        "contact": {"law": "hooke/stiffness", "kn_n_m": 1500.0, "kt_n_m": 1500.0, "gamman_kg_s": 0.002,
-                    "gammat_kg_s": 0.002, "friction": 0.4},
-        "gravity": {"acceleration_m_s2": 9.81},
-        "walls": {"bottom": True},
-        "time": {"dem_dt_s": dt, "duration_s": steps * dt},
-        "output": {"particles_interval_s": steps * dt, "thermo_interval_s": steps * dt},
-    })
+    scene = seed_grains_scene(f"bench-bed-{n}", "hexagonal 2D bed for the DEM benchmark", width, height, n,
+                              steps, {"bottom": True})
     r = np.arange(ROWS)
     c = np.arange(cols)
     cc, rr = np.meshgrid(c, r)

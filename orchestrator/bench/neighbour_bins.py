@@ -27,8 +27,8 @@ from ..dem.liggghts.runner import LiggghtsSolver
 from ..placement import InitialState
 from ..rundir import RunDir
 from ..scene.model import Scene
+from .dem import D, seed_grains_scene
 
-D = 3.3e-4
 LENGTH_M, HEIGHT_M, ROWS = 0.15, 0.35, 20
 BINSIZE = re.compile(r"^(neigh_modify\s+delay 0) binsize \S+$", re.M)
 LOOP = re.compile(r"Loop time of ([0-9.eE+-]+) on \d+ procs for (\d+) steps")
@@ -37,7 +37,6 @@ NEIGH = re.compile(r"^Neigh\s+(?:time \(%\) = \S+ \(|\|\s*\S+\s*\|\s*\S+\s*\|\s*
 
 
 def scene_and_state(steps: int, flying: int, speed_m_s: float, seed: int = 2010) -> tuple[Scene, InitialState]:
-    dt = 2.0e-6
     spacing = (1.0 - 1e-6) * D
     cols = int(LENGTH_M / spacing)
     width = cols * spacing
@@ -54,18 +53,8 @@ def scene_and_state(steps: int, flying: int, speed_m_s: float, seed: int = 2010)
     vel[len(bed):, 0] = speed_m_s * rng.uniform(0.0, 1.0, flying)
     vel[len(bed):, 1] = rng.normal(0.0, 0.5, flying)
     n = len(bed) + flying
-    scene = Scene.model_validate({
-        "name": "bench-neighbour-bins",
-        "description": "a saltating bed in the seed's box, for the neighbour-bin benchmark",
-        "domain": {"dimension": "2d", "length_x_m": width, "height_y_m": HEIGHT_M, "periodic_x": True},
-        "particles": {"count": n, "diameter_m": D, "density_kg_m3": 2650.0, "placement": "lattice"},
-        "contact": {"law": "hooke/stiffness", "kn_n_m": 1500.0, "kt_n_m": 1500.0, "gamman_kg_s": 0.002,
-                    "gammat_kg_s": 0.002, "friction": 0.4},
-        "gravity": {"acceleration_m_s2": 9.81},
-        "walls": {"bottom": True, "top": True},
-        "time": {"dem_dt_s": dt, "duration_s": steps * dt},
-        "output": {"particles_interval_s": steps * dt, "thermo_interval_s": steps * dt},
-    })
+    scene = seed_grains_scene("bench-neighbour-bins", "a saltating bed in the seed's box, for the neighbour-bin"
+                              " benchmark", width, HEIGHT_M, n, steps, {"bottom": True, "top": True})
     return scene, InitialState(np.vstack([bed, air]), vel, np.zeros((n, 3)))
 
 
