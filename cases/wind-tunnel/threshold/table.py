@@ -7,8 +7,10 @@ Each RUN_DIR is a finished `sandstorm run` directory (transport.csv, run.json, p
 - Q over 1-2 s: its mean; the Q of the last 0.25 s over that of 1.0-1.25 s (decay);
 - the highest grain above the bed surface in the snapshots of 1-2 s (orchestrator.bed's surface), and the
   fastest grain speed at the last snapshot;
-- sustained: Q over 1-2 s > 1e-3 kg/m/s and the last 0.25 s above 1e-3 kg/m/s too, and the last 0.25 s at
-  least 0.3 times the Q of 1.0-1.25 s ("no (decaying)" when only that fails);
+- sustained: Q over 1-2 s > 1e-3 kg/m/s and the last 0.25 s above 1e-3 kg/m/s too, and not decaying:
+  "no (decaying)" when the last 0.25 s carries less than 0.3 times the Q of 1.0-1.25 s and is still
+  falling (below 0.7 times the 0.25 s before it; a run that drained after an overshoot and holds is
+  sustained);
 - at_rest_from_s: the time after which |Q| stays below 1e-6 kg/m/s to the end of the run (a run at rest
   was stopped early to save time: then the highest grain is over the last 0.3 s, and the 1-2 s columns
   are empty).
@@ -33,6 +35,7 @@ HALF = 0.05
 SUSTAINED = 1e-3
 REST = REST_Q_KG_M_S
 DECAYING = 0.3
+FALLING = 0.7
 
 
 def q_at(t, q, at):
@@ -51,6 +54,7 @@ def row(run_dir: Path, variant: str, command: str) -> dict:
     rest_from = float(t[moving[-1] + 1]) if moving.size and moving[-1] + 1 < t.size else (0.0 if not moving.size else float("nan"))
     h_from = 1.0 if end >= 2.0 - 1e-6 else max(0.0, end - 0.3)
     last = t >= end - 0.25
+    before = (t >= end - 0.5) & (t < end - 0.25)
     early = (t >= 1.0) & (t <= 1.25)
     dt = scene.time.dem_dt_s
     highest, fastest_end = 0.0, float("nan")
@@ -92,8 +96,9 @@ def row(run_dir: Path, variant: str, command: str) -> dict:
         ratio = q_last / q[early].mean() if q[early].mean() > 0 else 0.0
         if not (q12 > SUSTAINED and q_last > SUSTAINED):
             out["sustained"] = "no"
-        elif ratio < DECAYING:
-            out["sustained"] = f"no (decaying: last 0.25 s {ratio:.2g} x 1.0-1.25 s)"
+        elif ratio < DECAYING and q_last < FALLING * q[before].mean():
+            out["sustained"] = (f"no (decaying: last 0.25 s {ratio:.2g} x 1.0-1.25 s,"
+                                f" {q_last / q[before].mean():.2g} x the 0.25 s before)")
         else:
             out["sustained"] = "yes"
     else:
