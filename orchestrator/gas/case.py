@@ -43,7 +43,9 @@ FieldValue = Union[float, tuple, list, np.ndarray]
 
 @dataclass(frozen=True)
 class SolverControls:
-    p_tolerance: float = 1e-8
+    p_tolerance: float = 1e-6
+    """the last pressure corrector's tolerance: 1e-6 changes a saltating run no more than 1e-9 does
+    (the bed's chaos) for 40 % fewer GAMG iterations than 1e-8 (docs/coupling-speed.md)"""
     u_tolerance: float = 1e-9
     p_rel_tolerance: float = 0.01
     """relTol of the pressure correctors before the last (the last converges to p_tolerance)"""

@@ -267,7 +267,7 @@ class GasSolver(_Frozen):
     may change them (docs/coupling-speed.md measures what they cost and change)."""
 
     pressure_tolerance: Optional[Annotated[float, Field(gt=0, le=1e-3)]] = Field(
-        None, description="the pressure equation's last corrector converges to this (default 1e-8)"
+        None, description="the pressure equation's last corrector converges to this (default 1e-6)"
     )
     velocity_tolerance: Optional[Annotated[float, Field(gt=0, le=1e-3)]] = Field(
         None, description="U (and k, epsilon) in the final solve converge to this (default 1e-9)"
@@ -302,7 +302,7 @@ class Gas(_Frozen):
     )
     mesh: GasMesh = Field(description="a [gas.mesh] table: cells_x, cells_y, ...")
     solver: Optional[GasSolver] = Field(
-        None, description="a [gas.solver] table: pressure_tolerance, velocity_tolerance (default: 1e-8, 1e-9)"
+        None, description="a [gas.solver] table: pressure_tolerance, velocity_tolerance (default: 1e-6, 1e-9)"
     )
 
     @model_validator(mode="after")

@@ -132,15 +132,15 @@ def test_gas_solver_tolerances_reach_fvsolution_and_bad_ones_are_refused():
     base = gas_scene(turbulence="k-epsilon", u_star=0.5)
     default = render_case(base)["system/fvSolution"]
     data = base.model_dump(mode="json")
-    data["gas"]["solver"] = {"pressure_tolerance": 1e-6}
+    data["gas"]["solver"] = {"pressure_tolerance": 1e-8}
     from orchestrator.scene import scene_from_dict
-    loose = render_case(scene_from_dict(data))["system/fvSolution"]
+    tight = render_case(scene_from_dict(data))["system/fvSolution"]
 
     def tolerances(text):
         return [float(x) for x in re.findall(r"^\s*tolerance\s+(\S+);", text, re.M)]
 
-    assert tolerances(default) == [1e-8, 1e-9]
-    assert tolerances(loose) == [1e-6, 1e-9]  # only the pressure's changed
+    assert tolerances(default) == [1e-6, 1e-9]
+    assert tolerances(tight) == [1e-8, 1e-9]  # only the pressure's changed
     data["gas"]["solver"] = {"pressure_tolerance": 0.0}
     with pytest.raises(SceneError, match=r"gas\.solver\.pressure_tolerance = 0\.0: input should be greater than 0"):
         scene_from_dict(data)
