@@ -35,19 +35,18 @@ from ..exchange.profile import read_profile
 from ..gas.case import case_options
 from ..gas.foamio import read_internal_field, time_dirs
 from ..gas.solver import GasSolver
-from ..scene import Scene, load_scene, scene_from_dict
+from ..scene import Scene, load_scene
+from .coupling import with_sections
 
 P_LINE = re.compile(r"Solving for p, Initial residual = \S+, Final residual = \S+, No Iterations (\d+)")
 CONTINUITY = re.compile(r"continuity error: sum local = (\S+)")
 
 
 def with_changes(scene: Scene, duration_s: float, pressure_tolerance: float | None = None) -> Scene:
-    data = scene.model_dump(mode="json")
-    data["time"]["duration_s"] = duration_s
-    data["output"]["checkpoint_interval_s"] = duration_s
-    if pressure_tolerance is not None:
-        data["gas"]["solver"] = {**(data["gas"].get("solver") or {}), "pressure_tolerance": pressure_tolerance}
-    return scene_from_dict(data)
+    """The scene ending (and checkpointing) at ``duration_s``, at ``pressure_tolerance`` when given."""
+    solver = None if pressure_tolerance is None else {"solver": {"pressure_tolerance": pressure_tolerance}}
+    return with_sections(scene, time={"duration_s": duration_s}, output={"checkpoint_interval_s": duration_s},
+                         gas=solver or {})
 
 
 def log_counts(log_text: str) -> tuple[list[int], list[float]]:

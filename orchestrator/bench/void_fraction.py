@@ -43,9 +43,8 @@ def main(argv=None) -> int:
     shares = volume_shares(mesh, x, r)
     worst = float(np.abs(np.asarray(shares.sum(axis=1)).ravel() - 1.0).max())
     print(f"{len(x)} grains on {mesh.n_cells} cells; each grain's shares add up to 1 within {worst:.1e}")
-    for name, fn, extra in (("volume_shares", volume_shares, ()),
-                            ("void_fraction (centre)", void_fraction, ())):
-        t = best_of(args.calls, fn, mesh, x, r, *extra)
+    for name, fn in (("volume_shares", volume_shares), ("void_fraction (centre)", void_fraction)):
+        t = best_of(args.calls, fn, mesh, x, r)
         print(f"  {name:24s} {1e3 * t:7.2f} ms (best of {args.calls})")
     return 0
 
