@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from orchestrator.bench import dem_step
 from orchestrator.bench.gas_tolerance import log_counts
 from orchestrator.bench.neighbour_bins import BINSIZE, scene_and_state
 from orchestrator.dem.liggghts.deck import render_deck
+from orchestrator.scene import load_scene
 
 LOG = """Time = 0.20002
 
@@ -37,3 +39,16 @@ def test_neighbour_bin_bench_finds_the_bin_line_it_removes():
     assert len(BINSIZE.findall(deck)) == 1
     assert "binsize" not in BINSIZE.sub(r"\1", deck)
     assert state.count == scene.particles.count and state.position_m[:, 1].max() <= 0.3
+
+
+def test_dem_step_bench_steps_the_same_grains_in_chunks_and_with_the_drag_fix():
+    """Variants 1-3 of the DEM-step bench differ in how LIGGGHTS is stepped, not in what it
+    computes: they must end in the same state, or their times would not compare."""
+    scene = load_scene("cases/quickstart")
+    timings = dem_step.bench(scene, steps=20, rounds=1)
+    ends = {v: ts[0].mean_position_m for v, ts in timings.items()}
+    assert ends["chunks"] == ends["one run"] == ends["drag fix"]
+    assert all(ts[0].solve_wall_s > 0 and ts[0].solve_cpu_s > 0 for ts in timings.values())
+    assert timings["particle side"][0].side_wall_s > timings["chunks"][0].side_wall_s
+    assert "the same grains' end state as one run (mean position to the bit): chunks yes, drag fix yes" in \
+        "\n".join(dem_step.table("quickstart", 20, timings))
