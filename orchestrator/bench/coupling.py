@@ -1,7 +1,8 @@
 """Coupling overhead: a coupled run against the DEM alone and the gas alone on the same steps.
 
     sandstorm bench coupling [--seed-size]
-    python -m orchestrator.bench.coupling [--steps N] [--seed-size] [--out FILE.json]
+    python -m orchestrator.bench.coupling [--steps N] [--seed-size | --seed-size-only]
+        [--schedule sequential|concurrent] [--out FILE.json]
 
 For a scene and N fluid steps it measures, in one process:
 
@@ -93,7 +94,7 @@ def coupled_loop(scene: Scene, work: Path, steps: int, dem: str = "liggghts") ->
             "gas_s": t.gas_s, "dem_s": t.dem_s, "profiles": profiles}
 
 
-def bench(scene: Scene, steps: int) -> list[dict]:
+def bench(scene: Scene, steps: int, schedules=("sequential", "concurrent")) -> list[dict]:
     """One row per coupling schedule, against the same DEM-alone and gas-alone times."""
     k = scene.coupling.dem_steps_per_fluid_step
     rows = []
@@ -101,7 +102,7 @@ def bench(scene: Scene, steps: int) -> list[dict]:
         work = Path(tmp)
         dem = dem_alone_per_step(scene, work, steps * k) * steps * k
         gas = gas_alone_per_step(scene, work, steps) * steps
-        for schedule in ("sequential", "concurrent"):
+        for schedule in schedules:
             sc = with_sections(scene, coupling={"schedule": schedule})
             coupled = coupled_loop(sc, work / schedule, steps)
             rows.append({"scene": scene.name, "schedule": schedule, "particles": scene.particles.count,
@@ -159,14 +160,18 @@ def main(argv=None) -> int:
     ap.add_argument("--scene", default="cases/quickstart")
     ap.add_argument("--steps", type=int, default=500)
     ap.add_argument("--seed-size", action="store_true", help="also the seed-sized bed (11,000 particles)")
+    ap.add_argument("--seed-size-only", action="store_true", help="the seed-sized bed alone")
+    ap.add_argument("--schedule", action="append", choices=("sequential", "concurrent"),
+                    help="only this coupling schedule (repeatable; default: both)")
     ap.add_argument("--out", type=Path, help="also write the rows, profiles and ratios as JSON")
     args = ap.parse_args(argv)
     base = load_scene(args.scene)
-    scenes = [base] + ([seed_sized(base)] if args.seed_size else [])
+    scenes = ([] if args.seed_size_only else [base]) + ([seed_sized(base)] if args.seed_size or args.seed_size_only else [])
+    schedules = tuple(args.schedule) if args.schedule else ("sequential", "concurrent")
     rows = []
     for sc in scenes:
         t0 = time.perf_counter()
-        rows.extend(bench(sc, args.steps))
+        rows.extend(bench(sc, args.steps, schedules))
         print(f"[bench] {sc.name}: measured in {time.perf_counter() - t0:.0f} s", flush=True)
     print()
     print(f"{'scene':18s} {'schedule':11s} {'N':>6s} {'steps':>6s} {'coupled s':>10s} {'DEM alone':>10s}"
