@@ -245,6 +245,8 @@ def validate(
 BENCHES = {
     "dem": "reference vs LIGGGHTS per particle-step",
     "coupling": "coupled run vs DEM alone and gas alone (--seed-size, --steps N, --out FILE.json)",
+    "dem_step": "LIGGGHTS' coupled step taken apart: one run, chunks, the drag fix, the particle side"
+                " (--seed-size, --steps N, --rounds R)",
     "effects": "the quickstart with each optional effect switched",
     "scaling": "a coupled run on 1, 2, ... DEM and gas ranks (--scene S, --seed-size, --steps N,"
                " --dem-ranks 1,2, --gas-ranks 1,2, --out FILE.json)",
