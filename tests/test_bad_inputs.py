@@ -75,7 +75,7 @@ OPTIONS = [
     ("view-run-missing", ["view", "{missing}"], ["error: {missing}: no such run directory"]),
     ("view-fps-text", ["view", "{dir}", "--fps", "fast"],
      ["error: sandstorm view: Invalid value for '--fps'", "(given: 'fast')"]),
-    ("bench-unknown", ["bench", "gpu"], ["error: bench 'gpu' unknown; allowed: dem, coupling, effects"]),
+    ("bench-unknown", ["bench", "gpu"], ["error: bench 'gpu' unknown; allowed: dem, coupling, dem_step, effects"]),
     ("stability-dem-unknown", ["stability", "--dem", "lammps", "--out", "{out}"],
      ["error: sandstorm stability: argument --dem: invalid choice: 'lammps' (choose from 'liggghts', 'reference')"]),
     ("stability-case-unknown", ["stability", "--case", "hurricane", "--out", "{out}"],
