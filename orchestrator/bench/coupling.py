@@ -166,7 +166,9 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, help="also write the rows, profiles and ratios as JSON")
     args = ap.parse_args(argv)
     base = load_scene(args.scene)
-    scenes = ([] if args.seed_size_only else [base]) + ([seed_sized(base)] if args.seed_size or args.seed_size_only else [])
+    scenes = [] if args.seed_size_only else [base]
+    if args.seed_size or args.seed_size_only:
+        scenes.append(seed_sized(base))
     schedules = tuple(args.schedule) if args.schedule else ("sequential", "concurrent")
     rows = []
     for sc in scenes:

@@ -3,9 +3,9 @@
     python -m orchestrator.bench.dem_step [--scene cases/quickstart] [--seed-size] [--steps 300] [--rounds 3]
 
 ``bench.coupling`` finds LIGGGHTS' ``solve`` phase in a coupled run 1.4-1.5 times its time
-alone (docs/coupling-speed.md). This bench runs, in this one process and without any exchange,
-the same N fluid steps of K DEM steps on the coupled deck through LIGGGHTS' library, adding one
-ingredient of the coupled worker's step at a time:
+alone (docs/coupling-speed.md). This bench runs, without any exchange, the same N fluid steps
+of K DEM steps on the coupled deck through LIGGGHTS' library, adding one ingredient of the
+coupled worker's step at a time:
 
 1. ``one run``: the deck without its drag fixes, one ``run N*K`` (LIGGGHTS alone);
 2. ``chunks``: the same, ``run K pre no post no`` N times (the worker's way of stepping);
@@ -15,8 +15,8 @@ ingredient of the coupled worker's step at a time:
    sums), as ``orchestrator.coupling.particle_side`` does it.
 
 Each variant runs in a process of its own (one LIGGGHTS instance per process, as in the
-worker) on the same initial state; the variants run in turn, ``--rounds`` times, so that a change of the machine's load shows as a spread rather than a
-bias. It prints the wall and CPU milliseconds of LIGGGHTS' steps per fluid step (median and range
+worker) on the same initial state; the variants run in turn, ``--rounds`` times, so that a
+change of the machine's load shows as a spread rather than a bias. It prints the wall and CPU milliseconds of LIGGGHTS' steps per fluid step (median and range
 over the rounds) and each variant's ratio to ``one run``; what the coupled run's ``solve`` adds
 beyond variant 4 is the price of the exchange itself (the other processes, the waits).
 """
@@ -40,6 +40,7 @@ from ..coupling.particle_side import ParticleSide
 from ..dem.liggghts.deck import DECK_FILE
 from ..dem.liggghts.library import LiggghtsLibrary
 from ..dem.liggghts.runner import LiggghtsSolver
+from ..errors import SolverFailed
 from ..gas.mesh import block_mesh
 from ..scene import Scene, load_scene, scene_from_dict
 from .coupling import seed_sized
@@ -121,7 +122,8 @@ def measure_apart(run_dir: Path, variant: str, steps: int) -> Timing:
     done = subprocess.run(argv, capture_output=True, text=True)
     if done.returncode != 0:
         tail = "\n".join((done.stdout + done.stderr).splitlines()[-10:])
-        raise RuntimeError(f"{' '.join(argv)} exited with {done.returncode}:\n{tail}")
+        raise SolverFailed("LIGGGHTS (dem_step bench)", f"exited with {done.returncode}:\n{tail}",
+                           command=argv, run_dir=run_dir)
     t = json.loads(done.stdout.splitlines()[-1])
     return Timing(**{**t, "mean_position_m": tuple(t["mean_position_m"])})
 

@@ -44,9 +44,12 @@ CONTINUITY = re.compile(r"continuity error: sum local = (\S+)")
 
 def with_changes(scene: Scene, duration_s: float, pressure_tolerance: float | None = None) -> Scene:
     """The scene ending (and checkpointing) at ``duration_s``, at ``pressure_tolerance`` when given."""
-    solver = None if pressure_tolerance is None else {"solver": {"pressure_tolerance": pressure_tolerance}}
+    gas = {}
+    if pressure_tolerance is not None:  # the scene's other solver settings kept
+        kept = scene.gas.solver.model_dump(mode="json") if scene.gas.solver is not None else {}
+        gas["solver"] = {**kept, "pressure_tolerance": pressure_tolerance}
     return with_sections(scene, time={"duration_s": duration_s}, output={"checkpoint_interval_s": duration_s},
-                         gas=solver or {})
+                         gas=gas)
 
 
 def log_counts(log_text: str) -> tuple[list[int], list[float]]:
