@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from orchestrator.coupling.drag import LAWS, drag_coefficient, drag_force, terminal_velocity_m_s
-from orchestrator.coupling.voidfraction import sphere_slab_fraction, void_fraction
+from orchestrator.coupling.voidfraction import sphere_slab_fraction, void_fraction, volume_shares
 from orchestrator.gas.mesh import BlockMesh, graded_edges
 
 D, RHO_F, MU = 3.3e-4, 1.2, 1.785e-5
@@ -95,3 +95,41 @@ def test_void_fraction_bound_is_reported():
     pos = np.tile([[5e-4, 5e-4, 0.0]], (20, 1))
     vf = void_fraction(mesh, pos, D / 2, alpha_min=0.3)
     assert vf.bounded_cells == 1 and vf.alpha[0] == 0.3
+
+
+def _exact_shares(mesh, pos, r):
+    """Dense (N, cells) shares from the sphere-slab fractions cell by cell: x periodic (the sphere's
+    images one length either side), the first and last rows in y taking what lies beyond them."""
+    lx = mesh.x_edges[-1]
+    ylo, yhi = mesh.y_edges[:-1].copy(), mesh.y_edges[1:].copy()
+    ylo[0], yhi[-1] = -np.inf, np.inf
+    out = np.zeros((len(pos), mesh.n_cells))
+    for p, (x, y, _) in enumerate(pos):
+        wx = sum(sphere_slab_fraction(np.array([x + s]), r, mesh.x_edges[:-1], mesh.x_edges[1:]) for s in (-lx, 0.0, lx))
+        wy = sphere_slab_fraction(np.array([y]), r, ylo, yhi)
+        out[p] = np.outer(wy, wx).ravel()
+    return out
+
+
+@pytest.mark.parametrize("rows_d", [2.0, 1.0, 0.5])
+def test_smoothed_shares_are_the_exact_slab_products(rows_d):
+    """Rows at least a radius tall take the two-cap path, finer rows the general one: both give the
+    exact products of the sphere-slab fractions, on and across the periodic boundary and the walls."""
+    ny = 12
+    mesh = BlockMesh(5, ny, 1, np.linspace(0, 5 * D, 6), np.arange(ny + 1) * rows_d * D, np.array([0.0, D]))
+    rng = np.random.default_rng(5)
+    n = 400
+    pos = np.column_stack([rng.uniform(-D, 6 * D, n), rng.uniform(-0.3 * D, (ny * rows_d + 0.3) * D, n), np.zeros(n)])
+    pos[:4, 0] = [0.0, 1e-7, 5 * D - 1e-7, D]  # on the periodic boundary, and on a face
+    got = volume_shares(mesh, pos, D / 2).toarray()
+    assert np.allclose(got, _exact_shares(mesh, pos, D / 2), rtol=0, atol=1e-13)
+    assert np.allclose(got.sum(axis=1), 1.0, rtol=0, atol=1e-13)
+    vf = void_fraction(mesh, pos, D / 2, model="smoothed", alpha_min=0.0, with_shares=False)
+    assert vf.shares is None
+    assert np.allclose(vf.solid_volume, math.pi * D**3 / 6 * got.sum(axis=0), rtol=1e-12, atol=0)
+
+
+def test_freed_memory_is_kept_on_glibc():
+    from orchestrator.heap import keep_freed_memory
+
+    assert keep_freed_memory()

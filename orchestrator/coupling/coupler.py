@@ -57,6 +57,7 @@ from ..dem.registry import make_peer
 from ..errors import SandstormError, SolverFailed
 from ..exchange.location import place_for
 from ..exchange.profile import StepProfile
+from ..heap import keep_freed_memory
 from ..output.incomplete import aside_note, set_aside_incomplete
 from ..rundir import RunDir, write_atomic
 from ..scene import Scene
@@ -284,6 +285,7 @@ class CouplerLoop:
 
     def run(self, t_start: float, restore: Optional[Path]) -> None:
         """Start both solvers, run every fluid step of the segment, stop both."""
+        keep_freed_memory()  # the particle side of a DEM in this process allocates per step
         self.start(t_start, restore)
         for n in range(self.state.step + 1, self.cadence.last + 1):
             self.n = n

@@ -17,8 +17,9 @@ def interpolate(mesh, u_cells: np.ndarray, x: np.ndarray, method: str, cells: np
     raise ValueError(f"velocity interpolation {method!r} unknown; allowed: 'cell', 'linear'")
 
 
-def _axis(edges: np.ndarray, coord: np.ndarray, periodic: bool):
-    """Lower centre index and weight of the upper one along one axis."""
+def _axis(edges: np.ndarray, coord: np.ndarray, periodic: bool, locator):
+    """Lower centre index and weight of the upper one along one axis (``locator``: the mesh's
+    lookup in this axis' centre lattice, the periodic one extended by an image at each end)."""
     centres = 0.5 * (edges[1:] + edges[:-1])
     n = centres.size
     if n == 1:
@@ -27,21 +28,22 @@ def _axis(edges: np.ndarray, coord: np.ndarray, periodic: bool):
         length = edges[-1] - edges[0]
         c = np.mod(coord - edges[0], length) + edges[0]
         ext = np.concatenate([[centres[-1] - length], centres, [centres[0] + length]])
-        j = np.clip(np.searchsorted(ext, c, side="right") - 1, 0, n)
+        j = locator.cells(c)
         w = (c - ext[j]) / (ext[j + 1] - ext[j])
         lo = (j - 1) % n
         hi = j % n
         return lo, hi, w
-    j = np.clip(np.searchsorted(centres, coord, side="right") - 1, 0, n - 2)
+    j = locator.cells(coord)
     w = np.clip((coord - centres[j]) / (centres[j + 1] - centres[j]), 0.0, 1.0)
     return j, j + 1, w
 
 
 def _linear(mesh, u: np.ndarray, x: np.ndarray) -> np.ndarray:
-    i0, i1, wx = _axis(mesh.x_edges, x[:, 0], periodic=True)
-    j0, j1, wy = _axis(mesh.y_edges, x[:, 1], periodic=False)
+    lx, ly, lz = mesh.centre_locators
+    i0, i1, wx = _axis(mesh.x_edges, x[:, 0], True, lx)
+    j0, j1, wy = _axis(mesh.y_edges, x[:, 1], False, ly)
     if mesh.nz > 1:
-        k0, k1, wz = _axis(mesh.z_edges, x[:, 2], periodic=False)
+        k0, k1, wz = _axis(mesh.z_edges, x[:, 2], False, lz)
     else:
         k0 = k1 = np.zeros(x.shape[0], int)
         wz = np.zeros(x.shape[0])

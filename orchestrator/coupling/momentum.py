@@ -80,7 +80,7 @@ def prepare_exchange(scene, mesh, volumes, x, v, u_cells, carry=None, reduce=Non
     gas = scene.gas
     p = scene.particles
     vf = void_fraction(mesh, x, p.radius_m, model=c.void_fraction, alpha_min=c.alpha_min, reduce=reduce,
-                       volumes=volumes)
+                       volumes=volumes, with_shares=c.drag_cells == "shared")
     cells = vf.cell_of_particle
     shares = vf.shares if c.drag_cells == "shared" else None
     u_own = u_cells[cells] if shares is None else shares @ u_cells

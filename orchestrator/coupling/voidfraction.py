@@ -50,34 +50,40 @@ class VoidFraction:
     model only (``centre``: the one cell of the centre)"""
 
 
-def cell_index(mesh, position_m: np.ndarray) -> np.ndarray:
-    """The cell (blockMesh order: x fastest, then y, then z) holding each point."""
-    lx = mesh.x_edges[-1]
-    x = np.mod(position_m[:, 0], lx)
-    i = np.clip(np.searchsorted(mesh.x_edges, x, side="right") - 1, 0, mesh.nx - 1)
-    j = np.clip(np.searchsorted(mesh.y_edges, position_m[:, 1], side="right") - 1, 0, mesh.ny - 1)
-    if mesh.nz > 1:
-        k = np.clip(np.searchsorted(mesh.z_edges, position_m[:, 2], side="right") - 1, 0, mesh.nz - 1)
-    else:
-        k = np.zeros_like(i)
+def axis_cells(mesh, position_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(i, j, k): each point's cell along x (periodic), y and z."""
+    lx, ly, lz = mesh.locators
+    i = lx.cells(np.mod(position_m[:, 0], mesh.x_edges[-1]))
+    j = ly.cells(position_m[:, 1])
+    k = lz.cells(position_m[:, 2]) if mesh.nz > 1 else np.zeros_like(i)
+    return i, j, k
+
+
+def cell_index(mesh, position_m: np.ndarray, axes=None) -> np.ndarray:
+    """The cell (blockMesh order: x fastest, then y, then z) holding each point; ``axes``: its
+    :func:`axis_cells` when the caller has them."""
+    i, j, k = axis_cells(mesh, position_m) if axes is None else axes
     return (k * mesh.ny + j) * mesh.nx + i
 
 
 def void_fraction(mesh, position_m, radius_m: float, model: str = "centre", alpha_min: float = 0.3,
-                  reduce=None, volumes: Optional[np.ndarray] = None) -> VoidFraction:
+                  reduce=None, volumes: Optional[np.ndarray] = None, with_shares: bool = True) -> VoidFraction:
     """The void fraction of ``position_m``'s particles; with ``reduce`` (a sum over MPI ranks of a
     per-cell array) the particles are one rank's share and the solid volume is the ranks' sum.
-    ``volumes``: the mesh's cell volumes, when the caller keeps them (each fluid step)."""
+    ``volumes``: the mesh's cell volumes, when the caller keeps them (each fluid step);
+    ``with_shares=False`` skips building the smoothed model's sparse matrix (only a drag shared
+    among cells needs it)."""
     position_m = np.asarray(position_m, float)
     vp = 4.0 / 3.0 * np.pi * radius_m**3
-    cells = cell_index(mesh, position_m)
-    solid = np.zeros(mesh.n_cells)
+    axes = axis_cells(mesh, position_m)
+    cells = cell_index(mesh, position_m, axes)
     shares = None
     if model == "centre":
-        np.add.at(solid, cells, vp)
+        solid = vp * np.bincount(cells, minlength=mesh.n_cells).astype(float)
     elif model == "smoothed":
-        shares = volume_shares(mesh, position_m, radius_m)
-        solid = vp * np.asarray(shares.sum(axis=0)).ravel()
+        overlap = sphere_overlaps(mesh, position_m, radius_m, axes)
+        solid = vp * np.bincount(overlap.cells.ravel(), weights=overlap.weights.ravel(), minlength=mesh.n_cells)
+        shares = overlap.matrix(mesh.n_cells) if with_shares else None
     else:
         raise ValueError(f"void fraction model {model!r} unknown; allowed: 'centre', 'smoothed'")
     if reduce is not None:
@@ -92,14 +98,15 @@ def bound_gas_fraction(solid_volume: np.ndarray, volumes: np.ndarray, alpha_min:
     return np.clip(raw, alpha_min, 1.0), int(np.count_nonzero(raw < alpha_min))
 
 
-def _axis_weights(edges, coords, r, periodic_length=None):
-    """(N, 2m+1) the cells at offsets -m..+m around each centre's cell and their slab fractions,
-    m = ceil(r / smallest cell): every cell the sphere can reach along this axis."""
+def _axis_weights(edges, coords, r, idx, periodic_length=None):
+    """(N, 2m+1) the cells at offsets -m..+m around each centre's cell ``idx`` and their slab
+    fractions, m = ceil(r / smallest cell): every cell the sphere can reach along this axis."""
     n_cells = len(edges) - 1
     if periodic_length is not None:
         coords = np.mod(coords, periodic_length)
-    idx = np.clip(np.searchsorted(edges, coords, side="right") - 1, 0, n_cells - 1)
     m = max(1, int(np.ceil(r / float(np.diff(edges).min()) - 1e-9)))
+    if m == 1:
+        return _next_cells_weights(edges, coords, r, idx, periodic_length is not None)
     offsets = np.arange(-m, m + 1)
     nb = idx[:, None] + offsets[None, :]
     if periodic_length is not None:
@@ -118,20 +125,65 @@ def _axis_weights(edges, coords, r, periodic_length=None):
     return nbw, np.where(valid, w, 0.0)
 
 
-def volume_shares(mesh, pos, r) -> sparse.csr_matrix:
-    """(N, n_cells) fraction of each sphere's volume in each cell: the product of its exact
-    sphere-slab fractions along x, y (and z). Every row holds the same number of entries (zeros
-    included, and repeated cells where a sphere is wider than the mesh along an axis: products and
-    sums add them), so the matrix is built row by row in place, with no sort."""
-    n = pos.shape[0]
-    ix, wx = _axis_weights(mesh.x_edges, pos[:, 0], r, periodic_length=mesh.x_edges[-1])
-    iy, wy = _axis_weights(mesh.y_edges, pos[:, 1], r)
-    if mesh.nz > 1:
-        iz, wz = _axis_weights(mesh.z_edges, pos[:, 2], r)
+def _fraction_below(plane, centre, r):
+    """Fraction of a sphere's volume below a plane across one axis: (2 + 3u - u^3) / 4, u the
+    plane's offset from the centre in radii, clipped to [-1, 1]."""
+    u = np.clip((plane - centre) * (1.0 / r), -1.0, 1.0)
+    return 0.25 * (2.0 + u * (3.0 - u * u))
+
+
+def _next_cells_weights(edges, coords, r, idx, periodic: bool):
+    """:func:`_axis_weights` where no cell is thinner than the radius (m = 1): what lies below the
+    centre's cell is all in the cell below, what lies above in the cell above, so two cap
+    fractions give the three weights (the general path needs six slab ends per sphere)."""
+    n_cells = len(edges) - 1
+    below = _fraction_below(edges[idx], coords, r)
+    above = 1.0 - _fraction_below(edges[idx + 1], coords, r)
+    nb = idx[:, None] + np.array([-1, 0, 1])
+    if periodic:
+        nbw = np.mod(nb, n_cells)
     else:
-        iz, wz = np.zeros((n, 1), int), np.ones((n, 1))
+        below = np.where(idx == 0, 0.0, below)  # the bed-side and top cells take what lies beyond
+        above = np.where(idx == n_cells - 1, 0.0, above)
+        nbw = np.clip(nb, 0, n_cells - 1)
+    return nbw, np.column_stack([below, 1.0 - below - above, above])
+
+
+@dataclass(frozen=True)
+class SphereOverlaps:
+    """The cells each sphere overlaps and the fraction of its volume in each: the same number of
+    entries per sphere (zeros included, and repeated cells where a sphere is wider than the mesh
+    along an axis: products and sums add them)."""
+
+    cells: np.ndarray  # (N, entries) cell indices
+    weights: np.ndarray  # (N, entries) volume fractions, each row summing to one
+
+    def matrix(self, n_cells: int) -> sparse.csr_matrix:
+        """(N, n_cells) as a sparse matrix, built row by row in place, with no sort."""
+        n, per_row = self.cells.shape
+        indptr = np.arange(n + 1) * per_row
+        return sparse.csr_matrix((self.weights.reshape(-1), self.cells.reshape(-1), indptr), shape=(n, n_cells))
+
+
+def sphere_overlaps(mesh, pos, r, axes=None) -> SphereOverlaps:
+    """Each sphere's cells and volume fractions: the product of its exact sphere-slab fractions
+    along x, y (and z); ``axes``: the centres' :func:`axis_cells` when the caller has them."""
+    n = pos.shape[0]
+    i, j, k = axis_cells(mesh, pos) if axes is None else axes
+    ix, wx = _axis_weights(mesh.x_edges, pos[:, 0], r, i, periodic_length=mesh.x_edges[-1])
+    iy, wy = _axis_weights(mesh.y_edges, pos[:, 1], r, j)
+    if mesh.nz == 1:
+        cell = iy[:, :, None] * mesh.nx + ix[:, None, :]
+        weight = wy[:, :, None] * wx[:, None, :]
+        per_row = ix.shape[1] * iy.shape[1]
+        return SphereOverlaps(cell.reshape(n, per_row), weight.reshape(n, per_row))
+    iz, wz = _axis_weights(mesh.z_edges, pos[:, 2], r, k)
     cell = (iz[:, None, None, :] * mesh.ny + iy[:, None, :, None]) * mesh.nx + ix[:, :, None, None]
     weight = wx[:, :, None, None] * wy[:, None, :, None] * wz[:, None, None, :]
-    per_row = cell[0].size if n else 0
-    indptr = np.arange(n + 1) * per_row
-    return sparse.csr_matrix((weight.reshape(-1), cell.reshape(-1), indptr), shape=(n, mesh.n_cells))
+    per_row = ix.shape[1] * iy.shape[1] * iz.shape[1]
+    return SphereOverlaps(cell.reshape(n, per_row), weight.reshape(n, per_row))
+
+
+def volume_shares(mesh, pos, r) -> sparse.csr_matrix:
+    """(N, n_cells) fraction of each sphere's volume in each cell (:func:`sphere_overlaps`)."""
+    return sphere_overlaps(mesh, pos, r).matrix(mesh.n_cells)

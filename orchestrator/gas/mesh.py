@@ -10,10 +10,13 @@ uniform rows from the floor to the zone's top, then the graded rows above it.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
+from typing import Optional
 
 import numpy as np
 
 from ..scene import Scene
+from .locate import AxisLocator
 
 
 def graded_edges(length: float, n: int, ratio: float) -> np.ndarray:
@@ -62,6 +65,26 @@ class BlockMesh:
         dx, dy, dz = np.diff(self.x_edges), np.diff(self.y_edges), np.diff(self.z_edges)
         z, y, x = np.meshgrid(dz, dy, dx, indexing="ij")
         return (x * y * z).ravel()
+
+    @cached_property
+    def locators(self) -> tuple[AxisLocator, AxisLocator, AxisLocator]:
+        """The cell-index lookups along x, y and z (built once per mesh: every fluid step uses them)."""
+        return AxisLocator(self.x_edges), AxisLocator(self.y_edges), AxisLocator(self.z_edges)
+
+    @cached_property
+    def centre_locators(self) -> tuple[AxisLocator, Optional[AxisLocator], Optional[AxisLocator]]:
+        """Lookups in the lattice of cell centres (linear interpolation): along x over the centres
+        with one periodic image added at each end, along y and z over the centres (None for an
+        axis of one cell)."""
+        xc = 0.5 * (self.x_edges[1:] + self.x_edges[:-1])
+        length = self.x_edges[-1] - self.x_edges[0]
+        x_ext = np.concatenate([[xc[-1] - length], xc, [xc[0] + length]])
+
+        def inner(edges):
+            centres = 0.5 * (edges[1:] + edges[:-1])
+            return AxisLocator(centres) if centres.size > 1 else None
+
+        return AxisLocator(x_ext), inner(self.y_edges), inner(self.z_edges)
 
     def row_index(self) -> np.ndarray:
         """(n_cells,) the y row j of each cell."""

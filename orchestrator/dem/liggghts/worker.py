@@ -41,6 +41,7 @@ import numpy as np
 from ...coupling.particle_side import ParticleSide, StepReply
 from ...exchange.profile import StepProfile
 from ...gas.mesh import block_mesh
+from ...heap import keep_freed_memory
 from ...process import pid_alive
 from ...rundir import RunDir
 from ...scene import scene_from_dict
@@ -71,6 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--mpi", action="store_true", help="one rank of mpirun: LIGGGHTS on MPI_COMM_WORLD")
     args = ap.parse_args(argv)
 
+    keep_freed_memory()
     ranks = world(args.mpi)
     os.chdir(args.run_dir)
     ex = DemExchange(args.exchange, side="dem")
