@@ -42,9 +42,11 @@ from .scene import Scene
 PREVIOUS_DIR = RunDir.CHECKPOINT_PREVIOUS
 INFO_FILE = "checkpoint.json"
 COUPLER_FILE = "coupler.npz"
-MAY_DIFFER = (("time", "duration_s"), ("output", "checkpoint_interval_s"), ("gas", "solver"))
-"""Scene fields a restart may change: the run's end, how often it checkpoints and the gas's
-solver tolerances."""
+MAY_DIFFER = (("time", "duration_s"), ("output", "checkpoint_interval_s"), ("gas", "solver"),
+              ("gas", "friction_velocity_m_s"), ("gas", "top_shear_stress_pa"))
+"""Scene fields a restart may change: the run's end, how often it checkpoints, the gas's
+solver tolerances and the forcing (the wind lowered or raised under transport already going;
+:mod:`orchestrator.gas.forcing` sets it in the gas's time directory)."""
 SNAPSHOT = re.compile(r"^(particles|particles_boundingBox|contacts)_(\d+)\.(vtp|vtr|txt)$")
 
 
@@ -68,7 +70,13 @@ class CheckpointInfo:
 
 def comparable(scene: Scene) -> dict:
     """The scene as JSON without the fields a restart may change."""
-    d = scene.model_dump(mode="json")
+    return _without_may_differ(scene.model_dump(mode="json"))
+
+
+def _without_may_differ(d: dict) -> dict:
+    """A scene's JSON without the fields a restart may change (a checkpoint written before a field
+    joined them still holds it)."""
+    d = json.loads(json.dumps(d))
     for section, key in MAY_DIFFER:
         (d.get(section) or {}).pop(key, None)
     return d
@@ -159,7 +167,7 @@ def for_restart(run_dir: Path, scene: Scene, dem: str) -> tuple[Path, Checkpoint
     if info.dem != dem:
         raise RestartError(f"{directory}: the checkpoint is of --dem {info.dem}; restart with --dem {info.dem}")
     now = comparable(scene)
-    changed = sorted(_differences(info.scene, now))
+    changed = sorted(_differences(_without_may_differ(info.scene), now))
     if changed:
         shown = "; ".join(changed[:4]) + ("; ..." if len(changed) > 4 else "")
         allowed = ", ".join(f"{section}.{key}" for section, key in MAY_DIFFER)

@@ -210,6 +210,7 @@ def run_coupled(
     light stand-ins instead.
     """
     from ..gas.case import case_options
+    from ..gas.forcing import set_forcing
     from ..gas.mesh import block_mesh
     from ..gas.solver import GasSolver
 
@@ -222,9 +223,10 @@ def run_coupled(
     if restart:
         restore, info = checkpoint.prepare_restart(run_dir, scene, dem, GasSolver.case_dir(run_dir))
         state = CouplerState.load(restore, info.step)
+        options = case_options(scene, start_time=info.gas_time)
+        set_forcing(GasSolver.case_dir(run_dir) / info.gas_time, scene, options)
         if gas is None:
-            gas = GasSolver(scene, options=case_options(scene, start_time=info.gas_time), exchange_dir=place.gas,
-                            ranks=gas_ranks)
+            gas = GasSolver(scene, options=options, exchange_dir=place.gas, ranks=gas_ranks)
     if gas is None:
         gas = GasSolver(scene, exchange_dir=place.gas, ranks=gas_ranks)
     if peer is None:

@@ -157,6 +157,13 @@ def _environment() -> jinja2.Environment:
     )
 
 
+def top_epsilon(scene: Scene, keps: KEpsilonCoeffs) -> float:
+    """epsilon held at the top: the surface layer's equilibrium u*^3 / (kappa H) (still air: that
+    of the small u* k-epsilon starts from)."""
+    u_star = scene.gas.u_star_m_s if scene.gas.u_star_m_s > 0 else STILL_AIR_U_STAR_M_S
+    return u_star**3 / (keps.kappa * scene.domain.height_y_m)
+
+
 def num(x: float) -> str:
     """A number as OpenFOAM reads it back exactly enough (12 significant digits)."""
     x = float(x)
@@ -265,7 +272,7 @@ def case_context(scene: Scene, options: CaseOptions) -> dict:
         "epsilon_init": num(epsilon_init),
         "nut_init": num(nut_init),
         "eps_length": num(eps_length),
-        "epsilon_top": num(u_star**3 / (keps.kappa * dom.height_y_m)),
+        "epsilon_top": num(top_epsilon(scene, keps)),
         "delta_t": num(options.delta_t),
         "end_time": num(options.end_time),
         "start_time": options.start_time,

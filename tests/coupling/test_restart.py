@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -243,3 +244,29 @@ def test_concurrent_schedule_restart_repeats_too(tmp_path):
     for step in a:
         assert np.array_equal(a[step].velocity_m_s, b[step].velocity_m_s), step
     assert np.array_equal(r_whole.transport, r_broken.transport)
+
+
+def _top_tau(u_file: Path) -> float:
+    import re
+
+    top = re.search(r"\n\s*top\s*\{(.*?)\n\s*\}", u_file.read_text(), re.S).group(1)
+    return float(re.search(r"tau\s+\(\s*(\S+)", top).group(1))
+
+
+def test_restart_with_the_wind_lowered(reference_runs, tmp_path):
+    """The wind-tunnel way to the impact threshold: continue a run with a weaker forcing. The
+    restart takes the new u*, the gas continues with the top stress of the new one (written into
+    the time directory it starts from), and a restart with the old u* leaves that file as it was."""
+    _, broken, _, _, _ = reference_runs
+    lowered = tmp_path / "lowered"
+    shutil.copytree(broken, lowered)
+    start_u = (lowered / "gas" / "0.012" / "U").read_text()
+    assert _top_tau(lowered / "gas" / "0.012" / "U") == pytest.approx(3.5**2)
+    assert checkpoint.for_restart(lowered, scene(0.016), "reference")  # the same scene: nothing written
+    data = scene_data(0.016)
+    data["gas"]["friction_velocity_m_s"] = 1.75
+    result = run_coupled(scene_from_dict(data), lowered, "reference", restart=True)
+    assert result.transport[-1, 0] == pytest.approx(0.016)
+    assert _top_tau(lowered / "gas" / "0.012" / "U") == pytest.approx(1.75**2, rel=1e-11)
+    assert _top_tau(lowered / "gas" / "0.016" / "U") == pytest.approx(1.75**2, rel=1e-11)
+    assert start_u.replace("(12.25 0 0)", "(3.0625 0 0)") == (lowered / "gas" / "0.012" / "U").read_text()
