@@ -89,12 +89,12 @@ def _fake_study(tmp_path, points):
     """A study directory as `sandstorm study` leaves it, without run directories."""
     base = load_scene("cases/wind-tunnel")
     rows = []
-    for setting, u, q, qs in points:
+    for setting, u, q, qs, *status in points:
         pid = "reference" if setting == "reference" else setting.replace("=", "-")
         scene = KNOBS["friction_velocity_m_s"].apply(base, u, {})
         (tmp_path / pid).mkdir(parents=True)
         (tmp_path / pid / "scene.toml").write_text(scene_toml(scene, "# test point"))
-        rows.append({"setting": setting, "status": "ok", "window_s": "1.0-2.0", "wall_s": "10",
+        rows.append({"setting": setting, "status": status[0] if status else "ok", "window_s": "1.0-2.0", "wall_s": "10",
                      "Q_kg_m_s": q, "Q_kg_m_s_sigma": qs, "lambda_m": 0.008, "lambda_m_sigma": 0.001,
                      "u_near_bed_m_s": 0.5, "u_near_bed_m_s_sigma": 0.05})
     with open(tmp_path / "study.csv", "w", newline="") as fh:
@@ -119,6 +119,15 @@ def test_validate_writes_figures_csvs_and_tables(tmp_path):
     with open(out / "flux.csv") as fh:
         got = list(csv.DictReader(fh))
     assert [float(r["u_star_m_s"]) for r in got] == [0.4, 0.5, 0.6]
+
+
+def test_a_point_that_ended_at_rest_is_listed_at_rest(tmp_path):
+    study = _fake_study(tmp_path / "sweep", [("reference", 0.5, 0.05, 0.005),
+                                             ("friction_velocity_m_s=0.3", 0.3, "", "", "at rest")])
+    out = tmp_path / "out"
+    res = CliRunner().invoke(app, ["validate", "--sweep", str(study), "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "| sweep | 0.3 | at rest (ended early) |" in (out / "validation.md").read_text()
 
 
 def test_validate_names_a_missing_study(tmp_path):

@@ -31,6 +31,7 @@ from .laws import (
     Sand,
     band,
 )
+from ..study.table import AT_REST
 from .sweep import Sweep, onset_u_star, read_sweep
 
 MD_FILE = "validation.md"
@@ -83,8 +84,11 @@ def flux_lines(sweeps: Sequence[Sweep], fits: dict[str, FluxFit], sand: Sand) ->
             f = band_factor(p.flux_kg_m_s.value, float(lo[0]), float(hi[0]))
             laws = " | ".join(f"{float(x([p.u_star_m_s], sand)[0]):.3g}" for x in LAWS)
             a, b = p.flux_halves_kg_m_s
-            out.append(f"| {sw.name} | {p.u_star_m_s:g} | {_fmt(p.flux_kg_m_s.value, p.flux_kg_m_s.sigma)} |"
-                       f" {_fmt(a)} / {_fmt(b)} | {'yes' if p.steady else 'no'} | {100 * p.moving_fraction:.2g} % |"
+            rested = p.status == AT_REST
+            q = "at rest (ended early)" if rested else _fmt(p.flux_kg_m_s.value, p.flux_kg_m_s.sigma)
+            moving = "0 %" if rested else f"{100 * p.moving_fraction:.2g} %"
+            out.append(f"| {sw.name} | {p.u_star_m_s:g} | {q} |"
+                       f" {_fmt(a)} / {_fmt(b)} | {'yes' if p.steady else 'no'} | {moving} |"
                        f" {float(lo[0]):.3g}-{float(hi[0]):.3g} | {f:.2g} | {laws} |")
     out += ["", "Fits of Q = a (u*^2 - u_t^2) to the points where grains move (Creyssels et al. 2009 measured"
             " a = 0.188 kg s/m^3, u_t = 0.204 m/s for d = 242 um):", ""]
@@ -98,17 +102,22 @@ def target_lines(sweeps: Sequence[Sweep], sand: Sand) -> list[str]:
     slab = [sw for sw in sweeps if sw.dimension == "3d"]
     flat = [sw for sw in sweeps if sw.dimension == "2d"]
     for sw in slab:
-        factors, missing = [], []
+        factors, missing, rested = [], [], []
         for p in sw.points:
             if lo_u - 1e-9 <= p.u_star_m_s <= hi_u + 1e-9:
+                if p.status == AT_REST:
+                    rested.append(p.u_star_m_s)
+                    continue
                 if not p.flux_kg_m_s.ok:
                     missing.append(p.u_star_m_s)
                     continue
                 lo, hi = band([p.u_star_m_s], sand)
                 factors.append((p.u_star_m_s, band_factor(p.flux_kg_m_s.value, float(lo[0]), float(hi[0]))))
         worst = max((f for _, f in factors), default=math.nan)
-        verdict = "MISSED" if not (factors and worst <= FACTOR_TARGET) else ("met where run" if missing else "met")
-        parts = [f"{u:g}: x{f:.2g}" for u, f in factors] + [f"{u:g}: not run" for u in missing]
+        verdict = ("MISSED" if rested or not (factors and worst <= FACTOR_TARGET)
+                   else ("met where run" if missing else "met"))
+        parts = ([f"{u:g}: x{f:.2g}" for u, f in factors] + [f"{u:g}: at rest" for u in rested]
+                 + [f"{u:g}: not run" for u in missing])
         out.append(f"- 3D slab Q within a factor {FACTOR_TARGET:g} of the {' / '.join(BAND_LAWS)} band for u* ="
                    f" {lo_u:g}-{hi_u:g} m/s: {verdict} (" + ", ".join(parts) + ")")
     if not slab:
