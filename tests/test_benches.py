@@ -49,6 +49,8 @@ def test_dem_step_bench_steps_the_same_grains_in_chunks_and_with_the_drag_fix():
     ends = {v: ts[0].mean_position_m for v, ts in timings.items()}
     assert ends["chunks"] == ends["one run"] == ends["drag fix"]
     assert all(ts[0].solve_wall_s > 0 and ts[0].solve_cpu_s > 0 for ts in timings.values())
-    assert timings["particle side"][0].side_wall_s > timings["chunks"][0].side_wall_s
+    # the particle side ran: its drag (still air) moved the grains off the others' path (a
+    # comparison of its time with the chunks' loop overhead flaked on a loaded machine)
+    assert timings["particle side"][0].side_wall_s > 0 and ends["particle side"] != ends["chunks"]
     assert "the same grains' end state as one run (mean position to the bit): chunks yes, drag fix yes" in \
         "\n".join(dem_step.table("quickstart", 20, timings))
