@@ -4,8 +4,8 @@
 
 Each RUN_DIR is a lowered-<u*> run (restarted from the 2D sweep's u* = 0.5 m/s point at 6 s).
 Writes OUT_DIR/lowered.png (Q averaged over 0.1 s against time, with the Bagnold / Duran-Kok
-band of each u*) and OUT_DIR/lowered.csv (per run: u*, the mean Q over the last 2 s after the
-wind was lowered and its halves, when the bed came to rest, the grains in flight on average).
+band of each u*) and OUT_DIR/lowered.csv (per run: u*, when the bed came to rest and how long
+transport lasted after the lowering, the mean Q and the grains in flight until then).
 """
 
 from __future__ import annotations
@@ -31,12 +31,13 @@ LOWERED_AT_S = 6.0
 BIN_S = 0.1
 
 
-def in_flight(run_dir: Path, scene, t0: float) -> float:
-    """Mean number of grains faster than sqrt(g d) and more than 2 d above the resting grains' top."""
+def in_flight(run_dir: Path, scene, t0: float, t1: float) -> float:
+    """Mean number of grains faster than sqrt(g d) and more than 2 d above the resting grains' top,
+    over the snapshots from t0 to t1."""
     d, dt = scene.particles.diameter_m, scene.time.dem_dt_s
     counts = []
     for step, path in particle_files(run_dir):
-        if step * dt < t0 - 1e-9:
+        if not t0 - 1e-9 <= step * dt <= t1 + 1e-9:
             continue
         f = read_particles(path, step)
         mobile = f.types != FROZEN_TYPE
@@ -71,15 +72,16 @@ def main(out_dir: Path, runs: list[Path]) -> None:
         ax.axhspan(float(lo[0]), float(hi[0]), xmin=0.0, xmax=1.0, color=line.get_color(), alpha=0.12)
         summary = json.loads((run / "summary.json").read_text()) if (run / "summary.json").is_file() else {}
         end = float(t.max())
-        last = (t >= max(LOWERED_AT_S, end - 2.0))
-        mid = 0.5 * (max(LOWERED_AT_S, end - 2.0) + end)
+        rest = summary.get("at_rest_from_s") if summary.get("ended_at_rest_s") is not None else None
+        moving_until = float(rest) if rest is not None and rest > LOWERED_AT_S else end
+        after = (t >= LOWERED_AT_S) & (t <= moving_until)
         rows.append({
-            "u_star_m_s": u, "ran_to_s": round(end, 4),
-            "Q_last_2s_kg_m_s": float(q[last].mean()),
-            "Q_first_half_kg_m_s": float(q[last & (t < mid)].mean()), "Q_second_half_kg_m_s": float(q[last & (t >= mid)].mean()),
+            "u_star_m_s": u, "lowered_at_s": LOWERED_AT_S, "ran_to_s": round(end, 4),
+            "at_rest_from_s": "" if rest is None else round(float(rest), 4),
+            "lasted_s": round(moving_until - LOWERED_AT_S, 4),
+            "Q_while_moving_kg_m_s": float(q[after].mean()),
             "band_lo_kg_m_s": float(lo[0]), "band_hi_kg_m_s": float(hi[0]),
-            "at_rest_from_s": summary.get("at_rest_from_s") if summary.get("ended_at_rest_s") is not None else "",
-            "grains_in_flight_last_2s": in_flight(run, scene, max(LOWERED_AT_S, end - 2.0)),
+            "grains_in_flight_while_moving": in_flight(run, scene, LOWERED_AT_S, moving_until),
         })
     ax.axvline(LOWERED_AT_S, color="k", ls=":", lw=1)
     ax.text(LOWERED_AT_S + 0.03, ax.get_ylim()[1] * 0.95, "wind lowered from u* = 0.5 m/s", fontsize=8, va="top")
