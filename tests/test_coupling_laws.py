@@ -114,7 +114,8 @@ def _exact_shares(mesh, pos, r):
 @pytest.mark.parametrize("rows_d", [2.0, 1.0, 0.5, 0.25])
 def test_smoothed_shares_are_the_exact_slab_products(rows_d):
     """Rows at least a radius tall (d/2 and up) take the two-cap path, finer rows (d/4) the general
-    one: both give the exact products of the sphere-slab fractions, on and across the periodic boundary and the walls."""
+    one: both give the exact products of the sphere-slab fractions, on and across the periodic
+    boundary and the walls."""
     ny = 12
     mesh = BlockMesh(5, ny, 1, np.linspace(0, 5 * D, 6), np.arange(ny + 1) * rows_d * D, np.array([0.0, D]))
     rng = np.random.default_rng(5)
