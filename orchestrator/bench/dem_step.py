@@ -12,7 +12,10 @@ coupled worker's step at a time:
 3. ``drag fix``: with ``fix couple/cfd/force``, its array set every fluid step (to zero);
 4. ``particle side``: also the worker's per-particle work between the runs (positions and
    velocities, the census, the void fraction and the drag against a still gas, the per-cell
-   sums), as ``orchestrator.coupling.particle_side`` does it.
+   sums), as ``orchestrator.coupling.particle_side`` does it;
+5. ``wind``: the same against the wind the coupled run starts from (the gas's log-law start,
+   held fixed): the grains the wind moves collide and rebuild their neighbour lists more often
+   than a bed at rest, work that is the coupled physics, not the exchange.
 
 Each variant runs in a process of its own (one LIGGGHTS instance per process, as in the
 worker) on the same initial state; the variants run in turn, ``--rounds`` times, so that a
@@ -41,11 +44,12 @@ from ..dem.liggghts.deck import DECK_FILE
 from ..dem.liggghts.library import LiggghtsLibrary
 from ..dem.liggghts.runner import LiggghtsSolver
 from ..errors import SolverFailed
+from ..gas.initial import scene_start
 from ..gas.mesh import block_mesh
 from ..scene import Scene, load_scene, scene_from_dict
-from .coupling import seed_sized
+from .scenes import seed_sized
 
-VARIANTS = ("one run", "chunks", "drag fix", "particle side")
+VARIANTS = ("one run", "chunks", "drag fix", "particle side", "wind")
 SCENE_FILE = "bench-scene.json"
 SPEED_BOUND_M_S = 1e3
 """the census's speed bound: any value, it only counts grains above it"""
@@ -80,16 +84,19 @@ def measure(scene: Scene, run_dir: Path, variant: str, steps: int) -> Timing:
             lmp.command(f"run {steps * k} pre no post no")
             return Timing(time.perf_counter() - w0, time.process_time() - c0, 0.0, _mean_position(lmp))
         mesh = block_mesh(scene)
-        side = ParticleSide(scene, mesh, SPEED_BOUND_M_S) if variant == "particle side" else None
-        still = np.zeros((mesh.n_cells, 3))
+        side = ParticleSide(scene, mesh, SPEED_BOUND_M_S) if variant in ("particle side", "wind") else None
+        gas_u = np.zeros((mesh.n_cells, 3))
+        if variant == "wind":
+            start = scene_start(scene)
+            gas_u = start.fields["U"] if start is not None else gas_u
         zero = np.zeros((lmp.nlocal, 3))
         solve_w = solve_c = side_w = 0.0
         if side is not None:
-            side.prepare(lmp.per_atom("x").copy(), lmp.per_atom("v").copy(), still)
+            side.prepare(lmp.per_atom("x").copy(), lmp.per_atom("v").copy(), gas_u)
         for n in range(1, steps + 1):
             t0 = time.perf_counter()
             if side is not None:
-                force = side.force(n, still)
+                force = side.force(n, gas_u)
                 lmp.external_force()[:, :] = force
             elif variant == "drag fix":
                 lmp.external_force()[:, :] = zero
@@ -102,7 +109,7 @@ def measure(scene: Scene, run_dir: Path, variant: str, steps: int) -> Timing:
                 ids, x, v = lmp.ids(), lmp.per_atom("x").copy(), lmp.per_atom("v").copy()
                 side.census(ids, x, v)
                 side.force_cells()
-                side.prepare(x, v, still)
+                side.prepare(x, v, gas_u)
             side_w += (t1 - t0) + (time.perf_counter() - t2)
         return Timing(solve_w, solve_c, side_w, _mean_position(lmp))
     finally:
@@ -128,13 +135,26 @@ def measure_apart(run_dir: Path, variant: str, steps: int) -> Timing:
     return Timing(**{**t, "mean_position_m": tuple(t["mean_position_m"])})
 
 
+def prepare(scene: Scene, run: Path) -> None:
+    """The coupled deck and the scene in ``run``, for ``measure_apart``."""
+    LiggghtsSolver(scene).write_input(run)
+    (run / SCENE_FILE).write_text(json.dumps(scene.model_dump(mode="json")))
+
+
+def under_wind_s(scene: Scene, work: Path, steps: int) -> float:
+    """Wall seconds of LIGGGHTS' own steps over ``steps`` fluid steps of the ``wind`` variant: the
+    DEM alone doing the work the coupled run's grains make it do, without any exchange."""
+    run = work / "dem-under-wind"
+    prepare(scene, run)
+    return measure_apart(run, "wind", steps).solve_wall_s
+
+
 def bench(scene: Scene, steps: int, rounds: int) -> dict[str, list[Timing]]:
     """Every variant, ``rounds`` times in turn, on the scene's initial state."""
     out: dict[str, list[Timing]] = {v: [] for v in VARIANTS}
     with tempfile.TemporaryDirectory(prefix="sandstorm-bench-dem-step-") as tmp:
         run = Path(tmp)
-        LiggghtsSolver(scene).write_input(run)
-        (run / SCENE_FILE).write_text(json.dumps(scene.model_dump(mode="json")))
+        prepare(scene, run)
         for _ in range(rounds):
             for v in VARIANTS:
                 out[v].append(measure_apart(run, v, steps))
@@ -157,7 +177,7 @@ def table(name: str, steps: int, timings: dict[str, list[Timing]]) -> list[str]:
     ref = timings["one run"][0].mean_position_m
     same = [f"{v} {'yes' if all(t.mean_position_m == ref for t in timings[v]) else 'NO'}" for v in VARIANTS[1:3]]
     lines.append("  the same grains' end state as one run (mean position to the bit): " + ", ".join(same)
-                 + "; particle side: the drag of a still gas slows the grains")
+                 + "; particle side: the drag of a still gas slows the grains; wind: the start's wind moves them")
     return lines
 
 

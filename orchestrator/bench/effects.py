@@ -21,7 +21,8 @@ from pathlib import Path
 
 from ..effects import effect_names
 from ..scene import Scene, load_scene
-from .coupling import coupled_loop, dem_alone_per_step, with_sections
+from .coupling import coupled_loop, dem_alone_per_step
+from .scenes import with_sections
 
 CLOSURES = ("k-epsilon", "k-epsilon-two-phase", "mixing-length", "laminar")
 MIXING_LENGTH_FORMS = ("air-velocity", "solid-fraction")  # the default form first

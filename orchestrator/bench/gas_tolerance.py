@@ -36,7 +36,7 @@ from ..gas.case import case_options
 from ..gas.foamio import read_internal_field, time_dirs
 from ..gas.solver import GasSolver
 from ..scene import Scene, load_scene
-from .coupling import with_sections
+from .scenes import with_sections
 
 P_LINE = re.compile(r"Solving for p, Initial residual = \S+, Final residual = \S+, No Iterations (\d+)")
 CONTINUITY = re.compile(r"continuity error: sum local = (\S+)")

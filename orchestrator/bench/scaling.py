@@ -23,7 +23,7 @@ from pathlib import Path
 from ..coupling.coupler import run_coupled
 from ..exchange.profile import read_profile
 from ..scene import Scene, load_scene
-from .coupling import seed_sized
+from .scenes import seed_sized
 
 PARTS = {
     "dem": (("liggghts", "solve"),),

@@ -97,6 +97,8 @@ class ParticleCensus:
         if ids.size == 0:
             return cls(**out)
         for arr, name in ((x, "position"), (v, "velocity")) + (((force, "force"),) if force is not None else ()):
+            if np.isfinite(arr).all():  # the usual case, in one pass
+                continue
             bad = ~np.isfinite(arr).all(axis=1)
             if bad.any():
                 k = _lowest(ids, bad)
@@ -110,12 +112,14 @@ class ParticleCensus:
                 out.update(outside_id=int(ids[k]), outside=int(out_of.sum()), outside_axis=axis,
                            outside_value_m=float(x[k, axis]))
                 break
-        speed = np.sqrt(np.einsum("ij,ij->i", v, v))
-        finite = np.isfinite(speed)
-        if finite.any():
-            k = int(np.flatnonzero(finite)[np.argmax(speed[finite])])
-            out.update(fastest_id=int(ids[k]), max_speed_m_s=float(speed[k]),
-                       above_bound=int((speed[finite] > speed_bound_m_s).sum()))
+        speed2 = np.einsum("ij,ij->i", v, v)  # squared speeds: no square root of every particle's
+        where = np.flatnonzero(np.isfinite(speed2)) if not np.isfinite(speed2).all() else None
+        if where is None or where.size:
+            finite = speed2 if where is None else speed2[where]
+            j = int(np.argmax(finite))
+            k = j if where is None else int(where[j])
+            out.update(fastest_id=int(ids[k]), max_speed_m_s=float(np.sqrt(speed2[k])),
+                       above_bound=int(np.count_nonzero(finite > speed_bound_m_s * speed_bound_m_s)))
         out["sum_vx_m_s"] = float(v[:, 0].sum())
         if force is not None:
             out["abs_force_sum_n"] = float(np.abs(force).sum())

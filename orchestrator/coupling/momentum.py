@@ -67,20 +67,31 @@ class GasFeed:
                                 for i in range(per_particle.shape[1])])
 
 
-def prepare_exchange(scene, mesh, volumes, x, v, u_cells, carry=None, reduce=None) -> GasFeed:
+def voids_of(scene, mesh, volumes, x, reduce=None) -> VoidFraction:
+    """The void fraction of the particles at ``x`` as the exchange uses it (the scene's model,
+    the shares where the drag is shared); it needs no gas velocity, so a DEM process can compute
+    it while it waits for the gas (``prepare_exchange(..., voids=...)``)."""
+    c = scene.coupling
+    return void_fraction(mesh, x, scene.particles.radius_m, model=c.void_fraction, alpha_min=c.alpha_min,
+                         reduce=reduce if reduce is not None else (lambda a: a), volumes=volumes,
+                         with_shares=c.drag_cells == "shared")
+
+
+def prepare_exchange(scene, mesh, volumes, x, v, u_cells, carry=None, reduce=None,
+                     voids: Optional[VoidFraction] = None) -> GasFeed:
     """Void fraction, drag coefficients and the gas's implicit/explicit drag terms.
 
     ``carry`` (cells, 3; m/s2) is added to the explicit source: the concurrent schedule's
     momentum owed to the gas from the previous step (:func:`lag_carry`). With ``reduce`` (a sum
     over MPI ranks of a per-cell array) ``x``, ``v`` are one rank's particles: the per-particle
-    terms stay theirs, the per-cell sums (solid volume, Ksl, S) are the ranks' total.
+    terms stay theirs, the per-cell sums (solid volume, Ksl, S) are the ranks' total. ``voids``
+    is :func:`voids_of` of these ``x``, when it was computed ahead.
     """
     reduce = reduce if reduce is not None else (lambda a: a)
     c = scene.coupling
     gas = scene.gas
     p = scene.particles
-    vf = void_fraction(mesh, x, p.radius_m, model=c.void_fraction, alpha_min=c.alpha_min, reduce=reduce,
-                       volumes=volumes, with_shares=c.drag_cells == "shared")
+    vf = voids if voids is not None else voids_of(scene, mesh, volumes, x, reduce)
     cells = vf.cell_of_particle
     shares = vf.shares if c.drag_cells == "shared" else None
     u_own = u_cells[cells] if shares is None else shares @ u_cells

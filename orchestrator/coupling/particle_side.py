@@ -28,8 +28,8 @@ from typing import Callable, Optional
 import numpy as np
 
 from .census import ParticleCensus, bounded_axes
-from .momentum import GasFeed, particle_force, prepare_exchange
-from .voidfraction import bound_gas_fraction
+from .momentum import GasFeed, particle_force, prepare_exchange, voids_of
+from .voidfraction import VoidFraction, bound_gas_fraction
 
 Reduce = Callable[[np.ndarray], np.ndarray]
 
@@ -92,9 +92,16 @@ class ParticleSide:
         self.computed: Optional[np.ndarray] = None
         self.applied: Optional[np.ndarray] = None
 
-    def prepare(self, x: np.ndarray, v: np.ndarray, u_cells: np.ndarray) -> CellFeed:
-        """The feed of the next gas step from this state and the gas velocity now."""
-        self.gas_feed = prepare_exchange(self.scene, self.mesh, self.volumes, x, v, u_cells, reduce=self.reduce)
+    def voids(self, x: np.ndarray) -> VoidFraction:
+        """The void fraction of this state, ahead of ``prepare`` (it needs no gas velocity)."""
+        return voids_of(self.scene, self.mesh, self.volumes, x, reduce=self.reduce)
+
+    def prepare(self, x: np.ndarray, v: np.ndarray, u_cells: np.ndarray,
+                voids: Optional[VoidFraction] = None) -> CellFeed:
+        """The feed of the next gas step from this state and the gas velocity now; ``voids`` is
+        ``self.voids(x)`` when it was computed ahead."""
+        self.gas_feed = prepare_exchange(self.scene, self.mesh, self.volumes, x, v, u_cells, reduce=self.reduce,
+                                         voids=voids)
         f = self.gas_feed
         return CellFeed(f.alpha, f.voids.solid_volume, f.ksl, f.source, f.voids.bounded_cells)
 

@@ -17,7 +17,9 @@ It reads the run's deck (which has no run command) and the coupler's ``worker.js
 scene, the speed bound), waits for the gas's initial velocity and answers with the first
 feed, then for each fluid step: the drag on its particles (from the new gas velocity in the
 sequential schedule, from the previous one at once in the concurrent schedule, the gas
-solving meanwhile), K DEM steps, and the answer (``orchestrator.dem.liggghts.exchange``). A
+solving meanwhile), K DEM steps, the part of the answer that needs no gas velocity (the census,
+the void fraction: in the concurrent schedule before it waits for the gas), and the answer
+(``orchestrator.dem.liggghts.exchange``). A
 restart reads a deck that continues from a restart file and starts counting at fluid step N0.
 Every M fluid steps and after the last one it writes the LIGGGHTS restart file
 ``dem-<n>.restart`` (before the answer of that step, so the file is complete when the coupler
@@ -169,13 +171,18 @@ def _run(args: argparse.Namespace, ex: DemExchange, prof: StepProfile, ranks: Se
             with prof.phase("restart_file"):
                 lmp.command(f"write_restart {restart_file_name(n)}")
 
-    def reply(n: int, u: np.ndarray) -> None:
-        """The census of the state now, the drag just received and the next feed, to the coupler."""
+    def observe() -> tuple:
+        """What the reply needs of the state now that needs no gas velocity: the state, its census,
+        the drag just received per cell, its void fraction."""
         with prof.phase("particle_side"):
             ids, x, v = lmp.ids(), lmp.per_atom("x").copy(), lmp.per_atom("v").copy()
-            census = side.census(ids, x, v)
-            force_cells = side.force_cells()
-            feed = side.prepare(x, v, u)
+            return x, v, side.census(ids, x, v), side.force_cells(), side.voids(x)
+
+    def reply(n: int, u: np.ndarray, seen: tuple) -> None:
+        """The census of the state, the drag just received and the next feed, to the coupler."""
+        x, v, census, force_cells, voids = seen
+        with prof.phase("particle_side"):
+            feed = side.prepare(x, v, u, voids)
         with prof.phase("write"):
             if ranks.root:
                 ex.write_reply(StepReply(n, feed, force_cells, census), time=lmp.timestep * dt)
@@ -183,11 +190,12 @@ def _run(args: argparse.Namespace, ex: DemExchange, prof: StepProfile, ranks: Se
     outcome, u = gas(args.first_exchange)
     if outcome != GO:
         return ended(outcome, args.first_exchange + 1)
-    reply(args.first_exchange, u)
+    reply(args.first_exchange, u, observe())
     for n in range(args.first_exchange + 1, args.exchanges + 1):
         if concurrent:  # the drag from the gas velocity the feed was prepared with; the gas solves meanwhile
             if drag(n, u):
                 advance(n)
+            seen = observe()  # while the gas may still be solving
             outcome, u = gas(n)
             if outcome != GO:
                 return ended(outcome, n)
@@ -197,7 +205,8 @@ def _run(args: argparse.Namespace, ex: DemExchange, prof: StepProfile, ranks: Se
                 return ended(outcome, n)
             if drag(n, u):
                 advance(n)
-        reply(n, u)
+            seen = observe()
+        reply(n, u, seen)
         prof.steps += 1
     lmp.set_logging(True)
     lmp.command(f'print "sandstorm coupled worker: finished {args.exchanges} fluid steps"')
