@@ -1,8 +1,8 @@
 """LIGGGHTS through its C library (``libliggghts.so``) with ctypes.
 
 Used by the coupled-run worker: the deck is read once, then the worker advances
-``run N pre no post no`` per fluid step, reading positions and velocities and
-setting a per-particle external force without copying LIGGGHTS' arrays.
+``run N pre no post no`` per fluid step, reading positions and velocities (read-only views)
+and setting a per-particle external force without copying LIGGGHTS' arrays.
 The external force lives in the per-atom array ``dragforce`` that ``fix couple/cfd/force``
 (the deck's ``drag`` fragment) creates and adds to the force every DEM step.
 """
@@ -109,9 +109,13 @@ class LiggghtsLibrary:
         p = self.lib.lammps_extract_atom(self.ptr, b"id")
         return np.ctypeslib.as_array(ctypes.cast(p, ctypes.POINTER(ctypes.c_int)), shape=(n,)).copy()
 
-    def per_atom(self, name: str) -> np.ndarray:
-        """A zero-copy (nlocal, 3) view of x, v, omega or f; valid until the next run."""
-        return self._array(self.lib.lammps_extract_atom(self.ptr, name.encode()), self.nlocal, 3)
+    def per_atom(self, name: str, writable: bool = True) -> np.ndarray:
+        """A zero-copy (nlocal, 3) view of x, v, omega or f; valid until the next run (LIGGGHTS
+        may then sort or grow its arrays). ``writable=False``: a view numpy refuses to write
+        through, for code that must only read LIGGGHTS' state."""
+        view = self._array(self.lib.lammps_extract_atom(self.ptr, name.encode()), self.nlocal, 3)
+        view.flags.writeable = writable
+        return view
 
     def external_force(self) -> np.ndarray:
         """The (nlocal, 3) drag force array ``dragforce`` of ``fix couple/cfd/force`` (writable view)."""

@@ -172,10 +172,11 @@ def _run(args: argparse.Namespace, ex: DemExchange, prof: StepProfile, ranks: Se
                 lmp.command(f"write_restart {restart_file_name(n)}")
 
     def observe() -> tuple:
-        """What the reply needs of the state now that needs no gas velocity: the state, its census,
-        the drag just received per cell, its void fraction."""
+        """What the reply needs of the state now that needs no gas velocity: the state (read-only
+        views of LIGGGHTS' arrays, used before its next run), its census, the drag just received
+        per cell, its void fraction."""
         with prof.phase("particle_side"):
-            ids, x, v = lmp.ids(), lmp.per_atom("x").copy(), lmp.per_atom("v").copy()
+            ids, x, v = lmp.ids(), lmp.per_atom("x", writable=False), lmp.per_atom("v", writable=False)
             return x, v, side.census(ids, x, v), side.force_cells(), side.voids(x)
 
     def reply(n: int, u: np.ndarray, seen: tuple) -> None:
