@@ -24,6 +24,8 @@ class AxisLocator:
         edges = np.asarray(edges, float)
         if edges.ndim != 1 or edges.size < 2 or not np.all(np.diff(edges) > 0):
             raise ValueError(f"cell faces must be an increasing 1-D array of at least 2 values, got {edges!r}")
+        self.edges = edges.copy()
+        self.edges.flags.writeable = False
         self.n_cells = edges.size - 1
         self.origin = float(edges[0])
         self.bin_width = float(np.diff(edges).min()) / TABLE_BINS_PER_SMALLEST_CELL

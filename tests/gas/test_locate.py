@@ -53,10 +53,15 @@ def test_the_scenes_meshes_and_the_interpolation_lattice():
                              rng.uniform(mesh.z_edges[0], mesh.z_edges[-1], n)])
         u = np.zeros((mesh.n_cells, 3))
         u[:, 0] = mesh.centres()[:, 1] * 50.0
+        u[:, 2] = mesh.centres()[:, 1] * 20.0 + mesh.centres()[:, 2] * 30.0  # bilinear in y and z
         yc = mesh.y_centres
+        zc = 0.5 * (mesh.z_edges[1:] + mesh.z_edges[:-1])
         inside = (x[:, 1] >= yc[0]) & (x[:, 1] <= yc[-1])
         got = interpolate(mesh, u, x, "linear", np.zeros(n, int))
         assert np.allclose(got[inside, 0], 50.0 * x[inside, 1], rtol=1e-12, atol=1e-15), case
+        z_in = inside & (x[:, 2] >= zc[0]) & (x[:, 2] <= zc[-1]) if mesh.nz > 1 else inside
+        z_at = x[:, 2] if mesh.nz > 1 else np.full(n, zc[0])
+        assert np.allclose(got[z_in, 2], 20.0 * x[z_in, 1] + 30.0 * z_at[z_in], rtol=1e-12, atol=1e-15), case
 
 
 def test_nan_goes_to_the_first_cell_and_bad_faces_are_refused():
