@@ -2,9 +2,10 @@
 
     sandstorm bench coupling [--seed-size]
     python -m orchestrator.bench.coupling [--steps N] [--seed-size | --seed-size-only]
-        [--schedule sequential|concurrent] [--out FILE.json]
+        [--schedule sequential|concurrent] [--rounds R] [--out FILE.json]
 
-For a scene and N fluid steps it measures, in one process:
+For a scene and N fluid steps it measures, in rounds (``--rounds``, default 3), each round's
+references just before its coupled runs:
 
 - coupled: the coupler loop of ``run_coupled`` (start-up excluded: both codes are up), with
   each schedule;
@@ -12,18 +13,18 @@ For a scene and N fluid steps it measures, in one process:
   (LIGGGHTS' own loop time);
 - gas alone: sandFoam standalone for N steps on the same mesh, from two runs of different
   length so that start-up cancels;
-
 - side by side: each of the two again while the other runs its own alone-measurement over and
-  over on the other core, with no exchange between them: what the concurrent schedule's two
-  codes cost when both cores are busy, the floor of any coupling of two processes on this machine;
+  over on the other core, with no exchange between them: what the two codes cost each other
+  when both cores are busy;
 - DEM under the wind: LIGGGHTS stepping the same grains against the gas velocity the coupled
   run starts from, in one process with no exchange (``bench.dem_step``'s ``wind`` variant): the
   work the wind's grains make LIGGGHTS do, which the dry bed of "DEM alone" does not;
 
-then prints the profile of each coupled run (ms per fluid step in the coupler, the LIGGGHTS
-worker and sandFoam: docs/coupling-speed.md) and the two ratios of issue-14's targets:
-sequential / (DEM + gas) <= 1.10 on every scene and concurrent / max(DEM, gas) <= 1.25 on
-the seed-sized bed, with the concurrent run against the side-by-side floor beside them.
+then prints the profile of each coupled run of the last round (ms per fluid step in the coupler,
+the LIGGGHTS worker and sandFoam: docs/coupling-speed.md), the two ratios of issue-14's targets
+(median and range over the rounds): sequential / (DEM + gas) <= 1.10 on every scene and
+concurrent / max(DEM, gas) <= 1.25 on the seed-sized bed; and, for information, each coupled run
+against the two codes' own solves in it, the floor that no exchange removes.
 """
 
 from __future__ import annotations
