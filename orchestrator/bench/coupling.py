@@ -21,7 +21,7 @@ references just before its coupled runs:
   work the wind's grains make LIGGGHTS do, which the dry bed of "DEM alone" does not;
 
 then prints the profile of each coupled run of the last round (ms per fluid step in the coupler,
-the LIGGGHTS worker and sandFoam: docs/coupling-speed.md), the two ratios of issue-14's targets
+the LIGGGHTS worker and sandFoam: docs/coupling-speed.md), the two ratios of the speed targets
 (median and range over the rounds): sequential / (DEM + gas) <= 1.10 on every scene and
 concurrent / max(DEM, gas) <= 1.25 on the seed-sized bed; and, for information, each coupled run
 against the two codes' own solves in it, the floor that no exchange removes.
@@ -217,7 +217,7 @@ def floors(rows: list[dict]) -> list[tuple[str, float]]:
 
 
 def ratios(rows: list[dict]) -> list[tuple[str, float, float, bool, float, float]]:
-    """(what, median ratio over the rounds, target, median within target, min, max) of issue-14's
+    """(what, median ratio over the rounds, target, median within target, min, max) of the speed
     targets, each round's ratio from that round's own references."""
     values, targets = [], {}
     for r in rows:

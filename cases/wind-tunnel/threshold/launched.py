@@ -83,7 +83,7 @@ def main(run_dir: Path, out: Path, n: int = 30, ux: float = 1.0, uy: float = 0.6
     area = scene["domain"]["length_x_m"] * d
     clean = _drop_none(scene)
     header = (
-        "Issue 15 (docs/validation/wind-tunnel.md, section 8): a launched start instead of the falling cloud.\n"
+        "Wind-tunnel validation (docs/validation/wind-tunnel.md, section 8): a launched start instead of the falling cloud.\n"
         f"Written by cases/wind-tunnel/threshold/launched.py from {run_dir} (snapshot at {t_snap:.2f} s, the\n"
         f"fastest grain then {vmax:.2g} m/s): the {int(mobile.sum())} mobile grains of that bed at rest, the {n} highest\n"
         f"launched at ({ux}, {uy}) m/s; " + how + grains_note(grains.name, len(pos)) +
