@@ -113,13 +113,12 @@ class ParticleCensus:
                            outside_value_m=float(x[k, axis]))
                 break
         speed2 = np.einsum("ij,ij->i", v, v)  # squared speeds: no square root of every particle's
-        where = np.flatnonzero(np.isfinite(speed2)) if not np.isfinite(speed2).all() else None
-        if where is None or where.size:
-            finite = speed2 if where is None else speed2[where]
-            j = int(np.argmax(finite))
-            k = j if where is None else int(where[j])
+        finite = np.isfinite(speed2)
+        ranked = speed2 if finite.all() else np.where(finite, speed2, -np.inf)
+        k = int(np.argmax(ranked))
+        if finite[k]:
             out.update(fastest_id=int(ids[k]), max_speed_m_s=float(np.sqrt(speed2[k])),
-                       above_bound=int(np.count_nonzero(finite > speed_bound_m_s * speed_bound_m_s)))
+                       above_bound=int(np.count_nonzero(ranked > speed_bound_m_s * speed_bound_m_s)))
         out["sum_vx_m_s"] = float(v[:, 0].sum())
         if force is not None:
             out["abs_force_sum_n"] = float(np.abs(force).sum())

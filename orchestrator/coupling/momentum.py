@@ -73,8 +73,7 @@ def voids_of(scene, mesh, volumes, x, reduce=None) -> VoidFraction:
     it while it waits for the gas (``prepare_exchange(..., voids=...)``)."""
     c = scene.coupling
     return void_fraction(mesh, x, scene.particles.radius_m, model=c.void_fraction, alpha_min=c.alpha_min,
-                         reduce=reduce if reduce is not None else (lambda a: a), volumes=volumes,
-                         with_shares=c.drag_cells == "shared")
+                         reduce=reduce, volumes=volumes, with_shares=c.drag_cells == "shared")
 
 
 def prepare_exchange(scene, mesh, volumes, x, v, u_cells, carry=None, reduce=None,
