@@ -36,7 +36,7 @@ GAS_RANKS_HELP = "MPI ranks of sandFoam (mpirun -np M; the mesh is cut into M bl
 
 
 def _ranks(dem_ranks: int, gas_ranks: int):
-    from .parallel import Ranks
+    from .runtime.parallel import Ranks
 
     return Ranks(dem=dem_ranks, gas=gas_ranks)
 
@@ -57,10 +57,10 @@ def render(
     overwrite: bool = typer.Option(False, "--overwrite", help="replace an earlier run in OUTDIR"),
 ) -> None:
     """Write the run directory (decks, OpenFOAM case, run.json) without running."""
-    from .claim import claimed_run_dir
+    from .rundir.claim import claimed_run_dir
     from .dem.registry import require
-    from .inputs import render_run_files
-    from .rundir import RunDir
+    from .inputs.input_set import render_run_files
+    from .rundir.layout import RunDir
     from .scene import load_scene, resolve_scene_path
 
     try:
@@ -69,7 +69,7 @@ def render(
         ranks = _ranks(dem_ranks, gas_ranks)
         files = render_run_files(sc, str(path), require(dem), ranks)
         if slurm:
-            from .cluster import SLURM_SCRIPT, slurm_script
+            from .runtime.cluster import SLURM_SCRIPT, slurm_script
 
             files[SLURM_SCRIPT] = slurm_script(sc, path, Path(outdir), dem, ranks)
         with claimed_run_dir(outdir, overwrite=overwrite, command="sandstorm render") as run_dir:
@@ -94,8 +94,8 @@ def run(
                                    " --restart, a directory holding a run is refused)"),
 ) -> None:
     """Run a scene and write log, VTK time series (.pvd) and summary.json."""
-    from .run import run_scene
-    from .summary import summary_lines
+    from .run.driver import run_scene
+    from .run.summary import summary_lines
 
     stop_on_sigterm()
     try:
@@ -114,7 +114,7 @@ def run(
         raise typer.Exit(130)
     for line in summary_lines(summary):
         typer.echo(line)
-    from .rundir import RunDir
+    from .rundir.layout import RunDir
 
     if summary.get("gas_only"):
         opens = "gas/gas.foam"
@@ -128,7 +128,7 @@ def run(
 @app.command()
 def effects(scene: Path = typer.Argument(..., help="scene file or case directory")) -> None:
     """List the effects a scene asks for (each one adds its own input lines and cost)."""
-    from .effects import EFFECTS, effect_names
+    from .inputs.effects import EFFECTS, effect_names
     from .scene import load_scene
 
     try:
@@ -147,8 +147,8 @@ def check(
     gas_ranks: int = typer.Option(1, "--gas-ranks", help=GAS_RANKS_HELP),
 ) -> None:
     """Pre-flight checks (time step, overlaps, CFL, drag response, cell size, frozen bed, ranks)."""
-    from .parallel import rank_findings
-    from .preflight import preflight
+    from .runtime.parallel import rank_findings
+    from .checks.preflight import preflight
     from .scene import load_scene, resolve_scene_path
 
     try:
@@ -170,7 +170,7 @@ def compare(
     out: Optional[Path] = typer.Option(None, "--out", help="directory for both runs (default runs/compare-<name>)"),
 ) -> None:
     """Run LIGGGHTS and the reference DEM on a scene and tabulate their differences."""
-    from .compare import main as compare_main
+    from .validation.compare import main as compare_main
 
     try:
         code = compare_main(scene, out)

@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 
 from orchestrator.output.particles import particle_files, read_particles
-from orchestrator.placement import FROZEN_TYPE
-from orchestrator.run import run_scene
+from orchestrator.initial.placement import FROZEN_TYPE
+from orchestrator.run.driver import run_scene
 from orchestrator.scene import load_scene
 from orchestrator.scene.tomlfile import scene_toml
 

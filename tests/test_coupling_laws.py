@@ -131,6 +131,6 @@ def test_smoothed_shares_are_the_exact_slab_products(rows_d):
 
 
 def test_freed_memory_is_kept_on_glibc():
-    from orchestrator.heap import keep_freed_memory
+    from orchestrator.runtime.heap import keep_freed_memory
 
     assert keep_freed_memory()

@@ -15,8 +15,8 @@ from orchestrator.coupling.voidfraction import void_fraction
 from orchestrator.errors import SceneError
 from orchestrator.gas.case import render_case
 from orchestrator.gas.mesh import BlockMesh, block_mesh
-from orchestrator.placement import initial_state
-from orchestrator.preflight import preflight
+from orchestrator.initial.placement import initial_state
+from orchestrator.checks.preflight import preflight
 from orchestrator.scene import scene_from_dict
 
 from .test_rough_bed import _periodic_distances, _supported
@@ -229,7 +229,7 @@ def test_bed_is_held_until_release_then_moves(liggghts_binary, tmp_path):
     """coupling.release_s: no drag on the grains before it (a deposited bed stays at rest under a
     wind far above threshold), the drag after it (grains move), the exchange balanced once free."""
     from orchestrator.output.particles import iter_particles
-    from orchestrator.run import run_scene
+    from orchestrator.run.driver import run_scene
     from orchestrator.scene.tomlfile import scene_toml
 
     s = _scene(gas__friction_velocity_m_s=1.2, coupling__release_s=0.02, time__duration_s=0.05,

@@ -25,12 +25,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator import checkpoint
+from orchestrator.rundir.layout import checkpoint
 from orchestrator.dem.liggghts.deck import run_segments
 from orchestrator.errors import RestartError
 from orchestrator.output.particles import iter_particles, read_particles
-from orchestrator.run import run_scene
-from orchestrator.rundir import RunDir
+from orchestrator.run.driver import run_scene
+from orchestrator.rundir.layout import RunDir
 from orchestrator.scene import scene_from_dict
 from orchestrator.scene.tomlfile import to_toml
 

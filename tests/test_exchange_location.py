@@ -6,7 +6,7 @@ import os
 import subprocess
 import sys
 
-from orchestrator.exchange.location import ROOT_ENV, place_for
+from orchestrator.runtime.exchange.location import ROOT_ENV, place_for
 
 
 def test_scratch_under_the_chosen_root_and_removed_on_release(tmp_path, monkeypatch):

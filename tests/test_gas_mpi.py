@@ -339,7 +339,7 @@ def test_restart_on_another_gas_rank_count(tmp_path, uninterrupted, before, afte
     continued run ends where the uninterrupted serial one does, to the solver tolerance's
     consequences (the reference DEM is deterministic, but its colliding grains amplify the gas's
     difference)."""
-    from orchestrator import checkpoint
+    from orchestrator.rundir.layout import checkpoint
     from orchestrator.coupling.coupler import run_coupled
     from orchestrator.output.particles import iter_particles
 

@@ -11,16 +11,10 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from orchestrator.contact_theory import (
-    hertz_contact_time_s,
-    hertz_damped_collision,
-    hertz_effective_modulus,
-    linear_contact_time_s,
-    linear_restitution,
-)
+from orchestrator.scene.contact_theory import hertz_contact_time_s, hertz_damped_collision, hertz_effective_modulus, linear_contact_time_s, linear_restitution
 from orchestrator.errors import SolverFailed
 from orchestrator.output.particles import iter_particles, read_particles
-from orchestrator.run import run_scene
+from orchestrator.run.driver import run_scene
 from orchestrator.scene import load_scene, scene_from_dict
 
 from .conftest import CASES, case_dict

@@ -11,8 +11,8 @@ import pytest
 
 from orchestrator.errors import PreflightError, SandstormError, SetupError
 from orchestrator.output.particles import iter_particles
-from orchestrator.parallel import Ranks
-from orchestrator.run import run_scene
+from orchestrator.runtime.parallel import Ranks
+from orchestrator.run.driver import run_scene
 from orchestrator.scene.tomlfile import to_toml
 
 from .conftest import case_dict
@@ -184,7 +184,7 @@ def test_particle_side_on_two_ranks_matches_one_rank(tmp_path, mpirun, liggghts_
     reduced over 2 ranks equal one rank's to round-off (the order of the sums differs: not
     bitwise), in a state before the first DEM step and over 3 steps after it."""
     from orchestrator.gas.mesh import block_mesh
-    from orchestrator.placement import particle_total
+    from orchestrator.initial.placement import particle_total
     from orchestrator.scene import scene_from_dict
 
     scene = scene_from_dict(quick_coupled())

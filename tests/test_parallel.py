@@ -9,10 +9,10 @@ import sys
 
 import pytest
 
-from orchestrator.cluster import slurm_script
+from orchestrator.runtime.cluster import slurm_script
 from orchestrator.dem.liggghts.deck import render_deck
 from orchestrator.errors import SandstormError
-from orchestrator.parallel import Ranks, max_dem_ranks, rank_findings
+from orchestrator.runtime.parallel import Ranks, max_dem_ranks, rank_findings
 from orchestrator.scene import scene_from_dict
 
 from .conftest import CASES, ROOT, case_dict

@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.contact_theory import contact_numbers
+from orchestrator.scene.contact_theory import contact_numbers
 from orchestrator.errors import SceneError
-from orchestrator.placement import initial_state
+from orchestrator.initial.placement import initial_state
 from orchestrator.scene import load_scene, scene_from_dict
 from orchestrator.scene.particle_file import HEADER, write_particle_file
 from orchestrator.scene.tomlfile import scene_toml
@@ -19,7 +19,7 @@ from orchestrator.study.knobs import derive
 from orchestrator.study.plan import plan
 from orchestrator.study.runner import write_point
 from orchestrator.study.spec import load_study
-from orchestrator.watchdog import initial_overlap_m
+from orchestrator.runtime.watchdog import initial_overlap_m
 
 from .conftest import CASES, case_dict
 

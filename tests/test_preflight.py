@@ -7,8 +7,8 @@ import copy
 import pytest
 
 from orchestrator.errors import PreflightError
-from orchestrator.preflight import preflight
-from orchestrator.run import run_scene
+from orchestrator.checks.preflight import preflight
+from orchestrator.run.driver import run_scene
 from orchestrator.scene import scene_from_dict
 
 from .conftest import case_dict

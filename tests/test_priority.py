@@ -17,7 +17,7 @@ import pytest
 CHILD = """
 import os, sys, subprocess
 from pathlib import Path
-from orchestrator.process import ManagedProcess
+from orchestrator.runtime.process import ManagedProcess
 os.nice(int(sys.argv[1]))
 with ManagedProcess(["sleep", "30"], cwd=Path("."), stdout=subprocess.DEVNULL, name="sleeper") as p:
     stat = Path(f"/proc/{p.pid}/stat").read_text()

@@ -1,6 +1,6 @@
 """The progress line's ETA uses the pace of this run, also when it is a restart that starts late."""
 
-from orchestrator.progress import RunProgress, clock
+from orchestrator.runtime.progress import RunProgress, clock
 
 
 def test_eta_of_a_restart_counts_from_where_it_started(capsys):

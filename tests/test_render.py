@@ -10,9 +10,9 @@ import re
 import pytest
 
 from orchestrator.dem.liggghts.deck import liggghts_density, render_data_file, render_deck
-from orchestrator.effects import EFFECTS, effect_names
-from orchestrator.placement import initial_state
-from orchestrator.inputs import render_run_files
+from orchestrator.inputs.effects import EFFECTS, effect_names
+from orchestrator.initial.placement import initial_state
+from orchestrator.inputs.input_set import render_run_files
 from orchestrator.scene import scene_from_dict
 
 from .conftest import case_dict
@@ -188,7 +188,7 @@ def test_data_file_full_precision_and_no_overlap():
 def test_strict_undefined_catches_missing_variables():
     import jinja2
 
-    from orchestrator.templating import render
+    from orchestrator.inputs.templating import render
 
     with pytest.raises(jinja2.UndefinedError):
         render("liggghts", "gravity.j2")
@@ -196,7 +196,7 @@ def test_strict_undefined_catches_missing_variables():
 
 def test_seed_case_is_the_papers():
     """cases/seed-2010 renders with the paper's numbers (PHYSICS.md section 1) and passes pre-flight."""
-    from orchestrator.preflight import preflight
+    from orchestrator.checks.preflight import preflight
 
     scene = scene_from_dict(case_dict("seed-2010"))
     d = json.loads(render_run_files(scene)["run.json"])["derived"]

@@ -12,7 +12,7 @@ from PIL import Image
 
 from orchestrator.report.cli import build_report
 from orchestrator.report.opening import PICTURE, find_movie, write_opening
-from orchestrator.run import run_scene
+from orchestrator.run.driver import run_scene
 from orchestrator.stats.rundata import load_run
 from orchestrator.view import movie as movie_mod
 from orchestrator.view.cli import main as view_main

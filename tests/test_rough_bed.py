@@ -17,16 +17,16 @@ import pytest
 from scipy.optimize import nnls
 from typer.testing import CliRunner
 
-from orchestrator.bed_layer import deposit_layer, generate_layer, scene_layer
+from orchestrator.initial.bed_layer import deposit_layer, generate_layer, scene_layer
 from orchestrator.cli import app
 from orchestrator.dem.liggghts.deck import render_data_file, render_deck
 from orchestrator.dem.reference import ReferenceDem
 from orchestrator.output.particles import iter_particles
-from orchestrator.placement import FROZEN_TYPE, MOBILE_TYPE, initial_state, particle_total
-from orchestrator.inputs import render_run_files
-from orchestrator.run import run_scene
+from orchestrator.initial.placement import FROZEN_TYPE, MOBILE_TYPE, initial_state, particle_total
+from orchestrator.inputs.input_set import render_run_files
+from orchestrator.run.driver import run_scene
 from orchestrator.scene import scene_from_dict
-from orchestrator.summary import summarise
+from orchestrator.run.summary import summarise
 
 D = 3.3e-4
 R = D / 2
@@ -375,7 +375,7 @@ def test_coupled_run_keeps_the_layer_frozen_under_the_wind(liggghts_binary, dem,
 
 def test_a_slow_layer_is_kept_on_disk(tmp_path, monkeypatch):
     """A stored layer comes back bit for bit; a damaged file is deposited again."""
-    from orchestrator import layer_cache
+    from orchestrator.initial import layer_cache
 
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     monkeypatch.setattr(layer_cache, "STORE_AFTER_S", 0.0)

@@ -21,8 +21,8 @@ from pathlib import Path
 import pytest
 
 from orchestrator.errors import RunDirBusy
-from orchestrator.rundir import RunDir
-from orchestrator.runlock import LOCK_FILE, RunLock, read_owner
+from orchestrator.rundir.layout import RunDir
+from orchestrator.rundir.lock import LOCK_FILE, RunLock, read_owner
 from orchestrator.scene.tomlfile import to_toml
 
 from .conftest import as_foreground, case_dict

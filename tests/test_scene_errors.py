@@ -113,7 +113,7 @@ def test_missing_file(tmp_path):
 
 
 def test_too_many_particles_for_region():
-    from orchestrator.placement import initial_state
+    from orchestrator.initial.placement import initial_state
 
     data = case_dict("settling")
     data["particles"]["count"] = 100000

@@ -16,7 +16,7 @@ from orchestrator.cli import app
 from orchestrator.gas.foamio import write_field
 from orchestrator.gas.mesh import block_mesh
 from orchestrator.output.particles import ParticleFrame, particle_files, read_particles, write_particles
-from orchestrator.run import run_scene
+from orchestrator.run.driver import run_scene
 from orchestrator.scene import scene_from_dict
 from orchestrator.stats.rundata import load_run
 from orchestrator.view import movie as movie_mod

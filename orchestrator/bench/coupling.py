@@ -43,7 +43,7 @@ from typing import Callable, Iterator
 
 from ..coupling.coupler import run_coupled
 from ..dem.liggghts.runner import LiggghtsSolver
-from ..exchange.profile import read_profile
+from ..runtime.exchange.profile import read_profile
 from ..scene import Scene, load_scene
 from .dem_step import under_wind_s
 from .scenes import seed_sized, with_sections

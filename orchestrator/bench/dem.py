@@ -34,8 +34,8 @@ from pathlib import Path
 import numpy as np
 
 from ..dem.liggghts.deck import DATA_FILE, DECK_FILE, render_data_file, render_deck
-from ..placement import InitialState
-from ..rundir import RunDir
+from ..initial.placement import InitialState
+from ..rundir.layout import RunDir
 from ..scene.model import Scene
 
 ROWS = 20

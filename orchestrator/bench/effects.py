@@ -19,7 +19,7 @@ import statistics
 import tempfile
 from pathlib import Path
 
-from ..effects import effect_names
+from ..inputs.effects import effect_names
 from ..scene import Scene, load_scene
 from .coupling import coupled_loop, dem_alone_per_step
 from .scenes import with_sections

@@ -29,9 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import checkpoint
+from ..rundir import checkpoint
 from ..coupling.coupler import run_coupled
-from ..exchange.profile import read_profile
+from ..runtime.exchange.profile import read_profile
 from ..gas.case import case_options
 from ..gas.foamio import read_internal_field, time_dirs
 from ..gas.solver import GasSolver

@@ -24,8 +24,8 @@ import numpy as np
 
 from ..dem.liggghts.deck import DATA_FILE, DECK_FILE, render_data_file, render_deck
 from ..dem.liggghts.runner import LiggghtsSolver
-from ..placement import InitialState
-from ..rundir import RunDir
+from ..initial.placement import InitialState
+from ..rundir.layout import RunDir
 from ..scene.model import Scene
 from .dem import D, seed_grains_scene
 

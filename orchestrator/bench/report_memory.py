@@ -38,7 +38,7 @@ print(json.dumps({"snapshots": rep["result"]["series"]["time_s"].size, "wall_s":
 
 
 def make_run(work: Path, interval: float) -> Path:
-    from orchestrator.run import run_scene
+    from orchestrator.run.driver import run_scene
 
     text = CASE.read_text()
     text = re.sub(r"^particles_interval_s\s*=.*$", f"particles_interval_s = {interval!r}", text, flags=re.M)

@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 from ..coupling.coupler import run_coupled
-from ..exchange.profile import read_profile
+from ..runtime.exchange.profile import read_profile
 from ..scene import Scene, load_scene
 from .scenes import seed_sized
 

@@ -18,7 +18,7 @@ written to ``transport.csv`` (rewritten, atomically, at every particle output). 
 ``coupling.stop_at_rest_s`` the run ends early once its bed has been at rest that long
 (``orchestrator.coupling.rest``).
 
-The watchdog (``orchestrator.watchdog``) checks every exchanged state: the particle census
+The watchdog (``orchestrator.runtime.watchdog``) checks every exchanged state: the particle census
 (finite states and drag forces, count, box, speed bound), void fraction (bounded cells
 counted) and the gas state (finite, bounded U and k; the sandFoam log scanned for
 ``FOAM FATAL`` and ``bounding``). On any failure, a dead solver or Ctrl-C the coupler
@@ -27,7 +27,7 @@ solver to stop (each keeps what it wrote: VTK snapshots, the last OpenFOAM time)
 what does not stop within ``STOP_GRACE_S`` and re-raises. While the run is live,
 ``pids.json`` in the run directory names the coupler, sandFoam and DEM process ids.
 
-Checkpoints (``orchestrator.checkpoint``) are written every
+Checkpoints (``orchestrator.rundir.checkpoint``) are written every
 ``output.checkpoint_interval_s`` and after the last step; ``restart=True`` continues the
 run from the last complete one (the reference DEM then repeats the uninterrupted run bit
 for bit).
@@ -51,17 +51,17 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from .. import checkpoint
+from ..rundir import checkpoint
 from ..dem.base import DemPeer
 from ..dem.registry import make_peer
 from ..errors import SandstormError, SolverFailed
-from ..exchange.location import place_for
-from ..exchange.profile import StepProfile
-from ..heap import keep_freed_memory
+from ..runtime.exchange.location import place_for
+from ..runtime.exchange.profile import StepProfile
+from ..runtime.heap import keep_freed_memory
 from ..output.incomplete import aside_note, set_aside_incomplete
-from ..rundir import RunDir, write_atomic
+from ..rundir.layout import RunDir, write_atomic
 from ..scene import Scene
-from ..watchdog import Watchdog, WatchdogReport
+from ..runtime.watchdog import Watchdog, WatchdogReport
 from .local import LocalParticles
 from .momentum import lag_carry, momentum_imbalance
 from .particle_side import StepReply, held
@@ -381,7 +381,7 @@ class CouplerLoop:
             self.progress(n * k, self.cadence.last * k)
 
     def write_checkpoint(self, n: int) -> None:
-        """Build the checkpoint of fluid step n in staging and commit it (see orchestrator.checkpoint)."""
+        """Build the checkpoint of fluid step n in staging and commit it (see orchestrator.rundir.checkpoint)."""
         t_n = n * self.dt_f
         info = checkpoint.CheckpointInfo(
             step=n, time_s=t_n, dem_step=n * self.cadence.dem_steps, dem=self.dem,

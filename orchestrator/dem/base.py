@@ -3,7 +3,7 @@
 A :class:`DemSolver` runs a dry scene on its own: it renders its input into a run
 directory, runs it, and reads its results back into the same :class:`DemResult`.
 A :class:`DemPeer` is the same DEM driven by the coupler one fluid step at a time.
-Both write the same run directory layout (``orchestrator.rundir``):
+Both write the same run directory layout (``orchestrator.rundir.layout``):
 
     log.<solver>             everything the solver printed
     post/particles_<step>.vtp   particle snapshots (orchestrator.output.particles)
@@ -35,7 +35,7 @@ from typing import Callable, Optional, Protocol
 
 import numpy as np
 
-from ..rundir import RunDir
+from ..rundir.layout import RunDir
 from ..scene import Scene
 
 NEIGHBOUR_SKIN_DIAMETERS = 0.5
@@ -88,7 +88,7 @@ class DemSolver(ABC):
     @abstractmethod
     def execute(self, run_dir: Path, progress: Optional[ProgressCallback] = None,
                 restore: Optional[Path] = None) -> float:
-        """Run to the scene's duration, committing a checkpoint (``orchestrator.checkpoint``) every
+        """Run to the scene's duration, committing a checkpoint (``orchestrator.rundir.checkpoint``) every
         ``output.checkpoint_interval_s`` and at the end; with ``restore`` (a checkpoint directory)
         continue from it. Return the wall time in s; raise SolverFailed on failure."""
 

@@ -10,7 +10,7 @@ from ..errors import ResultReadError
 from ..output.contacts import contact_files
 from ..output.particles import particle_files, read_particles
 from ..output.pvd import write_pvd
-from ..rundir import RunDir
+from ..rundir.layout import RunDir
 from ..scene import Scene
 from .base import DemResult
 

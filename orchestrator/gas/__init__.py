@@ -10,7 +10,7 @@ file exchange through which the coupler drives it one fluid step at a time.
 """
 
 from .case import CaseOptions, KEpsilonCoeffs, SolverControls, case_options, render_case
-from ..exchange.records import Record
+from ..runtime.exchange.records import Record
 from .exchange import FROM_GAS_COLUMNS, MESH_COLUMNS, TO_GAS_COLUMNS, Exchange
 from .profile import OpenFOAMProfile
 from .solver import GasResults, GasSolver, GasState

@@ -1,6 +1,6 @@
 """The OpenFOAM case of a scene, rendered to a ``{relative_path: text}`` mapping.
 
-Templates live in ``orchestrator/templates/openfoam/`` and are rendered with Jinja2 ``StrictUndefined``,
+Templates live in ``templates/openfoam/`` and are rendered with Jinja2 ``StrictUndefined``,
 so a misspelt variable is an error, never an empty string in a dictionary.
 
 Effects-driven: a laminar scene gets no k, epsilon or nut file and no RAS
@@ -21,19 +21,8 @@ import numpy as np
 
 from ..errors import SetupError
 from ..scene import Scene
-from ..templating import templates_root
-from .closure import (
-    K_EPSILON_CLOSURES,
-    KAPPA,
-    MIXING_LENGTH_FORMS,
-    PHI_MAX,
-    R_C,
-    RAS_MODEL_NAMES,
-    KEpsilonCoeffs,
-    TwoPhaseCoeffs,
-    is_turbulent,
-    log_law_kappa,
-)
+from ..inputs.templating import templates_root
+from .closure import K_EPSILON_CLOSURES, KAPPA, MIXING_LENGTH_FORMS, PHI_MAX, R_C, RAS_MODEL_NAMES, KEpsilonCoeffs, TwoPhaseCoeffs, is_turbulent, log_law_kappa
 from .initial import scene_start
 from .mesh import block_mesh, grading_sections
 

@@ -1,7 +1,7 @@
 """The gas exchange directory: the records between the coupler and sandFoam, and their bells.
 
 Record kinds and columns of the gas side (docs/exchange-protocol.md); the record format is
-``orchestrator.exchange.records``. ``prepare`` empties the directory, writes the coupler's pid
+``orchestrator.runtime.exchange.records``. ``prepare`` empties the directory, writes the coupler's pid
 and makes the two doorbells: ``sandFoam.bell`` (the coupler rings it after ``to_gas.<n>`` or
 ``stop``) and ``coupler.bell`` (sandFoam rings it after ``mesh.bin`` and ``from_gas.<n>``).
 """
@@ -14,8 +14,8 @@ from typing import Optional
 
 import numpy as np
 
-from ..exchange.doorbell import BELL_SUFFIX, Doorbell, bell_path, bells_wanted, make_bells
-from ..exchange.records import KIND_FROM_GAS, KIND_MESH, KIND_TO_GAS, STOP_FILE, Record, read_record, step_file, write_record
+from ..runtime.exchange.doorbell import BELL_SUFFIX, Doorbell, bell_path, bells_wanted, make_bells
+from ..runtime.exchange.records import KIND_FROM_GAS, KIND_MESH, KIND_TO_GAS, STOP_FILE, Record, read_record, step_file, write_record
 
 FLAG_TURBULENT = 1
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..placement import initial_state
+from ..initial.placement import initial_state
 from ..scene import Scene
 from .closure import K_EPSILON_CLOSURES, PHI_MAX, KEpsilonCoeffs, is_turbulent, log_law_kappa
 from .mesh import block_mesh

@@ -33,13 +33,13 @@ from typing import Mapping, Optional, Sequence
 import numpy as np
 
 from ..errors import ResultReadError, SetupError, SolverFailed
-from ..process import share_priority
-from ..rundir import RunDir
+from ..runtime.process import share_priority
+from ..rundir.layout import RunDir
 from ..scene import Scene
 from .case import CaseOptions, FieldValue, case_options, render_case, write_case
 from .decomposition import Decomposition, decompose, plan, processor_dirs, reconstruct
-from ..exchange.records import Record
-from ..exchange.wait import wait_for_file
+from ..runtime.exchange.records import Record
+from ..runtime.exchange.wait import wait_for_file
 from .exchange import FLAG_TURBULENT, Exchange
 from .foamio import read_internal_field, time_dirs
 from .mesh import BlockMesh, block_mesh

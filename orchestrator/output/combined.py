@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Sequence
 
 from ..errors import ResultReadError
-from ..rundir import RunDir
+from ..rundir.layout import RunDir
 from .pvd import write_collection
 
 PARTICLES, GAS = "particles", "gas"

@@ -14,7 +14,7 @@ import re
 from pathlib import Path
 
 from ..errors import ResultReadError
-from ..rundir import RunDir
+from ..rundir.layout import RunDir
 from .contacts import contact_files, read_contacts
 
 _VTK_XML = re.compile(r"^(particles|particles_boundingBox)_\d+\.(vtp|vtr)$")

@@ -18,7 +18,7 @@ from typing import Iterator, Optional
 import numpy as np
 
 from ..errors import ResultReadError
-from ..rundir import RunDir
+from ..rundir.layout import RunDir
 
 PARTICLE_PREFIX = "particles_"
 _STEP_RE = re.compile(r"^particles_(\d+)\.vtp$")

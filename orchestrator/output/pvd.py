@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Sequence
 from xml.sax.saxutils import quoteattr
 
-from ..rundir import write_atomic
+from ..rundir.layout import write_atomic
 
 
 def write_pvd(path: Path, entries: Sequence[tuple[float, str]]) -> None:

@@ -27,9 +27,9 @@ import numpy as np
 
 from .. import __version__
 from ..errors import ResultReadError, SandstormError
-from ..placement import fixed_top_m
+from ..initial.placement import fixed_top_m
 from ..stats import Analysis, Options, analyse, load_run, sample_run
-from ..rundir import RunDir
+from ..rundir.layout import RunDir
 from ..stats.pipeline import grid_for
 from ..stats.results import LogLaw
 from ..stats.store import flatten, write_results
@@ -43,7 +43,7 @@ SHORT_FRACTION = 0.6  # the paper's (6.58 - 3) / (8.98 - 3)
 
 DEFINITIONS = (
     "Height h = y - y_s above the bed surface y_s (negative inside the bed); y_s is where the window-averaged"
-    " solid fraction (bins one diameter tall) falls to half its bulk value (the criterion of orchestrator.bed,"
+    " solid fraction (bins one diameter tall) falls to half its bulk value (the criterion of orchestrator.stats.bed,"
     " applied to the window average, linearly interpolated).",
     "A sample is one particle at one snapshot, binned by its centre. Bins: 10 and 100 (and --bins N) equal bins"
     " over the domain height, and a fine grid of base bins (at most d/4 tall) from the bottom to 30 d above the surface.",

@@ -29,7 +29,7 @@ from scipy.stats import spearmanr
 
 from ..errors import ResultReadError
 from ..stats.pipeline import Options
-from ..rundir import RunDir
+from ..rundir.layout import RunDir
 from ..stats.results import Analysis, Band, BinningResult, Levels, TransportFit
 from ..stats.store import read_results
 from ..stats.transport import fit_mask

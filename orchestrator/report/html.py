@@ -7,7 +7,7 @@ from pathlib import Path
 
 import jinja2
 
-from ..templating import templates_root
+from ..inputs.templating import templates_root
 
 
 def environment() -> jinja2.Environment:

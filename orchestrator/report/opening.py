@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
-from ..rundir import RunDir
+from ..rundir.layout import RunDir
 from ..stats.rundata import RunData
 from ..view.movie import FORMATS
 from ..view.picture import write_picture

@@ -104,8 +104,8 @@ def stiff_quartz() -> dict:
 
 def largest_allowed_dt(data: dict, margin: float = 0.98) -> float:
     """The largest dem_dt_s the pre-flight's error thresholds allow (contact time and Rayleigh time)."""
-    from ..contact_theory import contact_numbers
-    from ..limits import DT_ERROR_FRACTION, RAYLEIGH_ERROR_FRACTION
+    from ..scene.contact_theory import contact_numbers
+    from ..checks.limits import DT_ERROR_FRACTION, RAYLEIGH_ERROR_FRACTION
     from ..scene import scene_from_dict
 
     nums = contact_numbers(scene_from_dict(data))
@@ -144,7 +144,7 @@ def dense_overlap(fraction: float = 0.10, name: str = "dense-overlap") -> dict:
 
 def dense_overlap_check(m: dict) -> Optional[str]:
     """Pushed apart: the last snapshot's overlaps are below the initial-overlap warning level."""
-    from ..watchdog import INITIAL_OVERLAP_WARN
+    from ..runtime.watchdog import INITIAL_OVERLAP_WARN
 
     if m["final_overlap_d"] > INITIAL_OVERLAP_WARN:
         return f"still overlapping by {m['final_overlap_d']:.3f} d at the end (not pushed apart)"
@@ -262,7 +262,7 @@ CASES: tuple[Case, ...] = (
 
 
 def _quartz_dt(factor: float) -> dict:
-    from ..contact_theory import contact_numbers
+    from ..scene.contact_theory import contact_numbers
     from ..scene import scene_from_dict
 
     data = stiff_quartz()

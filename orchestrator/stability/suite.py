@@ -4,7 +4,7 @@
 
 (the lead wires ``sandstorm stability`` to :func:`main`). For every case:
 
-1. the pre-flight check (``orchestrator.preflight`` plus the watchdog's initial-overlap
+1. the pre-flight check (``orchestrator.checks.preflight`` plus the watchdog's initial-overlap
    check); a case that must be refused passes when it is refused with its code, and a
    stable case that is refused fails;
 2. the run: dry cases through the DEM solver (``DemSolver.execute``), coupled cases through
@@ -35,10 +35,10 @@ from typing import Optional, Sequence
 import numpy as np
 
 from ..errors import RunDirBusy, SandstormError
-from ..preflight import preflight
-from ..runlock import RunLock
+from ..checks.preflight import preflight
+from ..rundir.lock import RunLock
 from ..scene import Scene, scene_from_dict
-from ..watchdog import Watchdog, elastic_energy_j, max_overlap_fraction
+from ..runtime.watchdog import Watchdog, elastic_energy_j, max_overlap_fraction
 from .cases import CASES, Case, case_by_name
 from ..scene.tomlfile import to_toml
 
@@ -130,8 +130,8 @@ def _judge(scene: Scene, m: dict) -> list[str]:
 # ------------------------------------------------------------------ running
 def _run(scene: Scene, run_dir: Path, dem: str) -> dict:
     from ..dem.registry import make_solver
-    from ..inputs import render_run_files
-    from ..rundir import RunDir
+    from ..inputs.input_set import render_run_files
+    from ..rundir.layout import RunDir
 
     watch = Watchdog(scene, run_dir)
     rd = RunDir(run_dir)
@@ -160,7 +160,7 @@ def _run(scene: Scene, run_dir: Path, dem: str) -> dict:
 def _snapshot_metrics(scene: Scene, run_dir: Path, watch: Watchdog, gas_speed: Optional[float]) -> dict:
     """Energy, overlaps, speeds and counts over every snapshot; the watchdog checks each one."""
     from ..output.particles import iter_particles
-    from ..placement import particle_total
+    from ..initial.placement import particle_total
 
     p = scene.particles
     m = p.mass_kg

@@ -17,13 +17,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..bed import measure_bed
+from .bed import measure_bed
 from ..gas.closure import log_law_kappa
 from ..gas.foamio import read_internal_field, time_dirs
 from ..gas.mesh import block_mesh
 from ..output.particles import particle_files, read_particles
-from ..placement import FROZEN_TYPE
-from ..rundir import RunDir
+from ..initial.placement import FROZEN_TYPE
+from ..rundir.layout import RunDir
 from ..scene import Scene
 from .loglaw import FixedStarFit, LogLawFit, fit_log_law, fit_log_law_known_u_star
 

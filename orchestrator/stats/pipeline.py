@@ -26,15 +26,14 @@ from ..gas.closure import KAPPA as FALLBACK_KAPPA
 from ..gas.closure import log_law_kappa
 from ..output.contacts import read_contacts
 from ..output.particles import read_particles
-from ..placement import FROZEN_TYPE, fixed_top_m
+from ..initial.placement import FROZEN_TYPE, fixed_top_m
 from . import balance as bal
 from .airstress import air_row, gas_grid
 from .loglaw import fit_log_law, fit_log_law_many
 from .bootstrap import bands, make_blocks, replicate_weights
 from .collisions import collision_level_sums, contact_counts, without_fixed_pairs
 from .grid import BaseGrid, Binning, base_grid, equal_binning, fine_binning
-from .results import (UNITS, Analysis, BalanceRange, Band, BinningResult, Bootstrap, Gas, Levels, LogLaw, Profiles,
-                      Series, Steady, SteadySignal, TransportFit, Window)
+from .results import UNITS, Analysis, BalanceRange, Band, BinningResult, Bootstrap, Gas, Levels, LogLaw, Profiles, Series, Steady, SteadySignal, TransportFit, Window
 from .record import frozen_mapping
 from .reynolds import bulk_density, reynolds_stress
 from .rundata import RunData

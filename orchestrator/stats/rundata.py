@@ -14,7 +14,7 @@ from typing import Optional
 from ..errors import ResultReadError
 from ..output.contacts import contact_files
 from ..output.particles import particle_files
-from ..rundir import RunDir
+from ..rundir.layout import RunDir
 from ..scene import Scene, scene_from_dict
 from ..gas.foamio import time_dirs
 

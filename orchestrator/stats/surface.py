@@ -1,12 +1,12 @@
 """The bed surface, found from the packing averaged over the statistics window.
 
-Criterion (the one orchestrator.bed applies to a single snapshot, here applied to
+Criterion (the one orchestrator.stats.bed applies to a single snapshot, here applied to
 the window average and refined by interpolation):
 
 1. solid fraction profile phi(y): particle volume per bin volume, averaged over
    the window's snapshots, in bins one particle diameter tall (whole base bins);
 2. bulk value: the median of the non-empty bins below the height that holds half the
-   solid volume (orchestrator.bed.bulk_solid_fraction: the bed, however high grains fly);
+   solid volume (orchestrator.stats.bed.bulk_solid_fraction: the bed, however high grains fly);
 3. surface y_s: the lowest height above one diameter from the bottom where
    phi falls to half the bulk value, linearly interpolated between the centres
    of the last bin above and the first bin below that level.
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..bed import bulk_solid_fraction
+from .bed import bulk_solid_fraction
 from .grid import BaseGrid
 from .record import Record
 

@@ -22,8 +22,8 @@ from pathlib import Path
 from typing import Optional
 
 from ..errors import SandstormError
-from ..rundir import RunDir
-from ..runlock import RunLock
+from ..rundir.layout import RunDir
+from ..rundir.lock import RunLock
 from .metrics import QOIS, Estimate, RunMetrics
 from .plan import Point, plan
 from .plot import PLOT_FILE, plot_pareto

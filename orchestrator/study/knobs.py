@@ -37,7 +37,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Callable, get_args
 
-from ..contact_theory import contact_numbers
+from ..scene.contact_theory import contact_numbers
 from ..scene import Scene, scene_from_dict
 from ..scene.model import Gas
 

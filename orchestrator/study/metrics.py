@@ -28,7 +28,7 @@ from typing import Optional
 
 import numpy as np
 
-from ..rundir import RunDir
+from ..rundir.layout import RunDir
 from ..stats import Analysis, Options, analyse, load_run, sample_run
 from ..stats.pipeline import grid_for
 from ..stats.results import Band

@@ -24,8 +24,8 @@ from pathlib import Path
 from typing import Callable, Optional, Sequence
 
 from ..errors import SandstormError, last_lines
-from ..process import share_priority
-from ..rundir import RunDir
+from ..runtime.process import share_priority
+from ..rundir.layout import RunDir
 from .plan import Point
 from ..scene.tomlfile import scene_toml
 

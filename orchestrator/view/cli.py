@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Optional
 
 from ..errors import ViewError
-from ..rundir import RunDir
+from ..rundir.layout import RunDir
 from ..stats.rundata import RunData, load_run
 from .movie import default_format, write_movie
 from .picture import nearest, write_picture

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Optional
 
 from ..errors import ViewError
-from ..progress import RunProgress
+from ..runtime.progress import RunProgress
 from ..stats.rundata import RunData
 from .gif import GifStream, palette
 from .picture import BED_LINE, DPI, Picture, limits_for

@@ -2,7 +2,7 @@
 
 The grains are discs of their real radius coloured by speed (frozen bed grains grey), drawn over
 |U| of the nearest gas time on the real, graded cells (log colour scale), with the bed surface of
-:func:`orchestrator.bed.measure_bed`, a scale bar and the crop stated under the axes. A 3D slab is
+:func:`orchestrator.stats.bed.measure_bed`, a scale bar and the crop stated under the axes. A 3D slab is
 seen from the side: every grain projected on x-y (nearest last), |U| averaged over z.
 
 The crop runs from the floor to ``CROP_FACTOR`` times the 99.5th percentile of the grain heights
@@ -19,7 +19,7 @@ from typing import Iterable, Optional, Sequence
 
 import numpy as np
 
-from ..bed import measure_bed
+from ..stats.bed import measure_bed
 from ..gas.foamio import read_internal_field
 from ..gas.mesh import block_mesh
 from ..output.particles import ParticleFrame, read_particles
@@ -297,7 +297,7 @@ class Picture:
 
 def write_picture(run: RunData, index: int, out) -> Picture:
     """Write snapshot ``index`` as a PNG (atomically); returns the picture drawn."""
-    from ..rundir import write_atomic
+    from ..rundir.layout import write_atomic
 
     picture = Picture(run, limits_for(run, [index]))
     picture.draw(index)

@@ -121,7 +121,7 @@ def test_run_scene_writes_the_coupled_outputs(liggghts_binary, tmp_path):
     """`sandstorm run` on a coupled scene: particle and gas time series, Q(t), summary."""
     import json
 
-    from orchestrator.run import run_scene
+    from orchestrator.run.driver import run_scene
 
     from ..test_liggghts_runs import _to_toml
 
@@ -152,7 +152,7 @@ def test_a_grain_at_rest_ends_the_run_early_when_asked(liggghts_binary, tmp_path
     the first sample at rest, its outputs complete up to there, and says so."""
     import json
 
-    from orchestrator.run import run_scene
+    from orchestrator.run.driver import run_scene
 
     from ..test_liggghts_runs import _to_toml
 

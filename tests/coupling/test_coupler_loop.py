@@ -15,8 +15,8 @@ from orchestrator.coupling.coupler import Cadence, run_coupled
 from orchestrator.errors import SolverFailed
 from orchestrator.gas.mesh import block_mesh
 from orchestrator.gas.solver import ExchangeTiming, GasState
-from orchestrator.placement import initial_state
-from orchestrator.rundir import RunDir
+from orchestrator.initial.placement import initial_state
+from orchestrator.rundir.layout import RunDir
 from orchestrator.scene import scene_from_dict
 from orchestrator.stability.cases import coupled_bed
 
@@ -168,7 +168,7 @@ class StillGas(FakeGas):
 
 def test_a_run_at_rest_ends_early_when_asked(tmp_path):
     from orchestrator.coupling.rest import REST_Q_KG_M_S, RestWatch
-    from orchestrator.summary import coupled_summary, summary_lines
+    from orchestrator.run.summary import coupled_summary, summary_lines
 
     data = coupled_bed("fake-rest", 0.5, duration=0.002)
     data["coupling"]["stop_at_rest_s"] = 0.0005

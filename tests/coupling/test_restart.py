@@ -25,12 +25,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator import checkpoint
+from orchestrator.rundir.layout import checkpoint
 from orchestrator.coupling.coupler import run_coupled
 from orchestrator.errors import RestartError
 from orchestrator.output.particles import iter_particles
-from orchestrator.placement import particle_total
-from orchestrator.rundir import RunDir
+from orchestrator.initial.placement import particle_total
+from orchestrator.rundir.layout import RunDir
 from orchestrator.scene import scene_from_dict
 from orchestrator.scene.tomlfile import to_toml
 

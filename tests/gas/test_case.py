@@ -150,7 +150,7 @@ def test_gas_solver_tolerances_reach_fvsolution_and_bad_ones_are_refused():
 
 
 def test_a_restart_may_change_the_solver_tolerances_but_not_the_gas():
-    from orchestrator import checkpoint
+    from orchestrator.rundir.layout import checkpoint
     from orchestrator.scene import scene_from_dict
 
     base = gas_scene(turbulence="k-epsilon", u_star=0.5)

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from orchestrator.errors import SandstormError
-from orchestrator.run import run_scene
+from orchestrator.run.driver import run_scene
 from orchestrator.scene import load_scene
 from orchestrator.scene.tomlfile import scene_toml
 

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from orchestrator.errors import ResultReadError
-from orchestrator.exchange import records as ex
-from orchestrator.exchange.wait import wait_for_file
+from orchestrator.runtime.exchange import records as ex
+from orchestrator.runtime.exchange.wait import wait_for_file
 from orchestrator.gas.exchange import Exchange
 
 
@@ -117,7 +117,7 @@ def test_exchange_dir_prepare_clears_stale_records(tmp_path):
 def test_doorbell_wakes_the_waiter_at_once_and_burns_no_cpu(tmp_path):
     """A reader blocked on its bell wakes when the writer rings after the rename, measures the
     lag, and spends (almost) no CPU while it waits."""
-    from orchestrator.exchange.doorbell import Doorbell, bell_path, make_bells
+    from orchestrator.runtime.exchange.doorbell import Doorbell, bell_path, make_bells
 
     assert make_bells(tmp_path, ["reader"])
     path = tmp_path / "late.bin"
@@ -156,7 +156,7 @@ def test_doorbell_wakes_the_waiter_at_once_and_burns_no_cpu(tmp_path):
 
 
 def test_doorbell_wait_still_sees_a_dead_peer_and_times_out(tmp_path):
-    from orchestrator.exchange.doorbell import Doorbell, bell_path, make_bells
+    from orchestrator.runtime.exchange.doorbell import Doorbell, bell_path, make_bells
 
     assert make_bells(tmp_path, ["r"])
     bell = Doorbell(bell_path(tmp_path, "r"))
@@ -170,7 +170,7 @@ def test_doorbell_wait_still_sees_a_dead_peer_and_times_out(tmp_path):
 
 
 def test_no_bell_where_there_is_no_named_pipe(tmp_path):
-    from orchestrator.exchange.doorbell import Doorbell
+    from orchestrator.runtime.exchange.doorbell import Doorbell
 
     (tmp_path / "x.bell").write_text("not a pipe")
     assert Doorbell.open(tmp_path / "x.bell") is None
@@ -178,7 +178,7 @@ def test_no_bell_where_there_is_no_named_pipe(tmp_path):
 
 
 def test_exchange_prepare_makes_both_bells(tmp_path):
-    from orchestrator.exchange.doorbell import is_bell
+    from orchestrator.runtime.exchange.doorbell import is_bell
 
     e = Exchange(tmp_path / "exchange")
     e.prepare()

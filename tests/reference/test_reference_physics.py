@@ -8,14 +8,8 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from orchestrator.compare import (
-    bounce_flights,
-    collision_closed_form,
-    measure_collision,
-    normal_impact_integrals,
-    tangential_impact,
-)
-from orchestrator.contact_theory import hertz_damped_collision
+from orchestrator.validation.compare import bounce_flights, collision_closed_form, measure_collision, normal_impact_integrals, tangential_impact
+from orchestrator.scene.contact_theory import hertz_damped_collision
 from orchestrator.dem.reference import ReferenceDem, ReferenceEngine
 from orchestrator.errors import SolverFailed
 from orchestrator.output.contacts import contact_files, read_contacts

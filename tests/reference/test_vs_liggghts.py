@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from orchestrator.compare import compare, run_solver
+from orchestrator.validation.compare import compare, run_solver
 from orchestrator.output.particles import iter_particles
 from orchestrator.scene import load_scene
 from orchestrator.scene.model import Scene

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from orchestrator.output.particles import iter_particles
-from orchestrator.process import pid_alive as alive
+from orchestrator.runtime.process import pid_alive as alive
 from orchestrator.scene.tomlfile import to_toml
 
 from ..conftest import as_foreground

@@ -7,23 +7,14 @@ import pytest
 
 from orchestrator.coupling.census import ParticleCensus
 
-from orchestrator.contact_theory import characteristic_impact_speed_m_s
+from orchestrator.scene.contact_theory import characteristic_impact_speed_m_s
 from orchestrator.coupling.voidfraction import void_fraction
 from orchestrator.errors import SolverFailed
 from orchestrator.gas.mesh import block_mesh
 from orchestrator.gas.solver import GasState
 from orchestrator.scene import scene_from_dict
 from orchestrator.stability.cases import dense_overlap, hex_bed
-from orchestrator.watchdog import (
-    GAS_SPEED_FACTOR,
-    SPEED_FACTOR,
-    Watchdog,
-    elastic_energy_j,
-    initial_overlap_findings,
-    max_overlap_fraction,
-    release_speed_m_s,
-    speed_bound_m_s,
-)
+from orchestrator.runtime.watchdog import GAS_SPEED_FACTOR, SPEED_FACTOR, Watchdog, elastic_energy_j, initial_overlap_findings, max_overlap_fraction, release_speed_m_s, speed_bound_m_s
 
 from .scenes import bed
 
@@ -34,7 +25,7 @@ def scene():
 
 
 def _state(scene):
-    from orchestrator.placement import initial_state
+    from orchestrator.initial.placement import initial_state
 
     st = initial_state(scene)
     return np.arange(1, scene.particles.count + 1), st.position_m.copy(), st.velocity_m_s.copy()

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import orchestrator.coupling.coupler as coupler
-import orchestrator.watchdog as watchdog
+import orchestrator.runtime.watchdog as watchdog
 from orchestrator.errors import SolverFailed
 from orchestrator.output.particles import iter_particles
 from orchestrator.scene import scene_from_dict
@@ -73,7 +73,7 @@ def test_census_survives_the_record(tmp_path):
     from orchestrator.coupling.census import ParticleCensus
     from orchestrator.coupling.particle_side import CellFeed, StepReply
     from orchestrator.dem.liggghts.exchange import DemExchange
-    from orchestrator.watchdog import Watchdog
+    from orchestrator.runtime.watchdog import Watchdog
 
     scene = scene_from_dict(bed())
     n = 40

@@ -83,7 +83,7 @@ def test_the_coordination_number_counts_contacts_per_mobile_grain():
     frozen grains touching are the fixed layer, not the bed's contacts."""
     from orchestrator.output.contacts import ContactFrame
     from orchestrator.stats.collisions import without_fixed_pairs
-    from orchestrator.summary import contacts_with_fixed, coordination_number
+    from orchestrator.run.summary import contacts_with_fixed, coordination_number
 
     p = np.zeros((3, 3))
     ids1, ids2 = np.array([1, 2, 900]), np.array([2, 901, 902])  # 900-902 frozen

@@ -310,7 +310,7 @@ def test_results_round_trip_through_the_store(tmp_path):
 
 @pytest.mark.liggghts
 def test_findings_on_a_real_liggghts_settling_run(liggghts_binary, tmp_path):
-    from orchestrator.run import run_scene
+    from orchestrator.run.driver import run_scene
 
     from .test_report_liggghts import small_settling_toml
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from orchestrator.report.cli import main
-from orchestrator.run import run_scene
+from orchestrator.run.driver import run_scene
 
 from ..conftest import CASES
 

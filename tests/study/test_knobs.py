@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.contact_theory import contact_numbers
+from orchestrator.scene.contact_theory import contact_numbers
 from orchestrator.errors import StudyError
 from orchestrator.scene import load_scene, scene_from_dict
 from orchestrator.study.knobs import KNOBS, TURBULENCE_VALUES, KnobError, closure_of, contact_time_s, derive
@@ -195,7 +195,7 @@ reference = "k-epsilon"
 
 
 def test_seed_is_a_replicate_other_grains_same_physics():
-    from orchestrator.placement import initial_state
+    from orchestrator.initial.placement import initial_state
     cloud = load_scene(ROOT / "cases" / "wind-tunnel" / "cloud.toml")
     sc = KNOBS["seed"].apply(cloud, 7, {})
     assert sc.particles.seed == 7 and cloud.particles.seed != 7

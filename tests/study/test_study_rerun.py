@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from orchestrator.errors import RunDirBusy
-from orchestrator.runlock import RunLock
+from orchestrator.rundir.lock import RunLock
 from orchestrator.scene.tomlfile import to_toml
 
 from ..conftest import case_dict

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.process import pid_alive
+from orchestrator.runtime.process import pid_alive
 from orchestrator.scene import load_scene
 
 from ..conftest import as_foreground

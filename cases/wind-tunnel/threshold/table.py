@@ -5,7 +5,7 @@
 Each RUN_DIR is a finished `sandstorm run` directory (transport.csv, run.json, post/*.vtp). Per run:
 - Q at 0.1, 0.2, 0.3, 0.5, 1.0, 1.5 and 2.0 s: transport.csv averaged over +-0.05 s around the time (clipped to the run);
 - Q over 1-2 s: its mean; the Q of the last 0.25 s over that of 1.0-1.25 s (decay);
-- the highest grain above the bed surface in the snapshots of 1-2 s (orchestrator.bed's surface), and the
+- the highest grain above the bed surface in the snapshots of 1-2 s (orchestrator.stats.bed's surface), and the
   fastest grain speed at the last snapshot;
 - sustained: Q over 1-2 s > 1e-3 kg/m/s and the last 0.25 s above 1e-3 kg/m/s too, and not decaying:
   "no (decaying)" when the last 0.25 s carries less than 0.3 times the Q of 1.0-1.25 s and is still
@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.bed import measure_bed
+from orchestrator.stats.bed import measure_bed
 from orchestrator.coupling.rest import REST_Q_KG_M_S
 from orchestrator.output.particles import particle_files, read_particles
 from orchestrator.scene import scene_from_dict

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.bed import measure_bed
+from orchestrator.stats.bed import measure_bed
 from orchestrator.gas.foamio import read_internal_field, time_dirs
 from orchestrator.gas.mesh import block_mesh
 from orchestrator.output.particles import particle_files, read_particles

@@ -11,11 +11,11 @@ inertia of a disk (m r^2 / 2).
 
 from __future__ import annotations
 
-from ...effects import resolve_effects
-from ...placement import FROZEN_TYPE, InitialState
+from ...inputs.effects import resolve_effects
+from ...initial.placement import FROZEN_TYPE, InitialState
 from ...scene import Scene
 from ...scene.model import HertzContact
-from ...templating import render
+from ...inputs.templating import render
 from ..base import CUTOFF_DIAMETERS, NEIGHBOUR_SKIN_DIAMETERS
 from .exchange import restart_file_name
 
@@ -24,7 +24,7 @@ DATA_FILE = "particles.data"
 RESTART_DECK = "in.liggghts-restart"
 """The deck of a restarted run: it reads the checkpoint's restart file instead of the data file."""
 CHECKPOINT_FILE = "dem.restart"
-"""The LIGGGHTS restart file in a checkpoint (``orchestrator.checkpoint``)."""
+"""The LIGGGHTS restart file in a checkpoint (``orchestrator.rundir.checkpoint``)."""
 CHECKPOINT_LINE = "sandstorm checkpoint"
 """What a dry run prints once it has written the restart file of a step (then complete)."""
 SLAB_PERIOD_DIAMETERS = 4.0

@@ -1,6 +1,6 @@
 """The file exchange between the coupler and a DEM process, each fluid step.
 
-Same record format as the gas exchange (``orchestrator.exchange.records``: 64-byte header
+Same record format as the gas exchange (``orchestrator.runtime.exchange.records``: 64-byte header
 with magic, version, kind, step, shape; little-endian float64; written under a temporary
 name and renamed). The DEM process computes the particles' half of the exchange itself
 (``orchestrator.coupling.particle_side``), so every record is per cell. Per fluid step n:
@@ -33,9 +33,9 @@ import numpy as np
 from ...coupling.census import WIDTH as CENSUS_WIDTH
 from ...coupling.census import ParticleCensus
 from ...coupling.particle_side import CellFeed, StepReply
-from ...exchange.doorbell import Doorbell, bell_path, bells_wanted, make_bells
-from ...exchange.records import KIND_FROM_DEM, KIND_TO_DEM, STOP_FILE, read_record, step_file, write_record
-from ...exchange.wait import wait_for_file
+from ...runtime.exchange.doorbell import Doorbell, bell_path, bells_wanted, make_bells
+from ...runtime.exchange.records import KIND_FROM_DEM, KIND_TO_DEM, STOP_FILE, read_record, step_file, write_record
+from ...runtime.exchange.wait import wait_for_file
 
 FROM_DEM_COLUMNS = ("solid_volume", "Ksl", "Sx", "Sy", "Sz", "Fx", "Fy", "Fz")
 CENSUS_ROWS = math.ceil(CENSUS_WIDTH / len(FROM_DEM_COLUMNS))

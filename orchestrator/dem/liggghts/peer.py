@@ -22,8 +22,8 @@ import numpy as np
 from ...coupling.particle_side import StepReply
 from ...errors import SolverFailed, last_lines
 from ...gas.mesh import block_mesh
-from ...process import ManagedProcess, exit_text
-from ...rundir import RunDir
+from ...runtime.process import ManagedProcess, exit_text
+from ...rundir.layout import RunDir
 from ...scene import Scene
 from .deck import CHECKPOINT_FILE, RESTART_DECK, render_deck
 from .exchange import DemExchange, restart_file_name

@@ -2,7 +2,7 @@
 
 The deck writes a restart file every ``output.checkpoint_interval_s`` and at the end, each
 followed by a ``sandstorm checkpoint <step>`` line; seeing that line in the log, the solver
-moves the (then complete) file into a checkpoint (``orchestrator.checkpoint``).
+moves the (then complete) file into a checkpoint (``orchestrator.rundir.checkpoint``).
 ``execute(..., restore=checkpoint)`` runs a deck that continues from one.
 """
 
@@ -14,16 +14,15 @@ import time
 from pathlib import Path
 from typing import Optional
 
-from ... import checkpoint
+from ...rundir import checkpoint
 from ...errors import SolverFailed
 from ...output.incomplete import aside_note, set_aside_incomplete
-from ...placement import initial_state
-from ...process import ManagedProcess, exit_text
+from ...initial.placement import initial_state
+from ...runtime.process import ManagedProcess, exit_text
 from ...scene import Scene
 from ..base import DemResult, DemSolver, ProgressCallback
 from ..results import collect_results
-from .deck import (CHECKPOINT_FILE, CHECKPOINT_LINE, DATA_FILE, DECK_FILE, RESTART_DECK, render_data_file,
-                   render_deck)
+from .deck import CHECKPOINT_FILE, CHECKPOINT_LINE, DATA_FILE, DECK_FILE, RESTART_DECK, render_data_file, render_deck
 from .exchange import restart_file_name
 from .profile import LiggghtsProfile
 

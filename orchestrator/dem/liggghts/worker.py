@@ -41,11 +41,11 @@ from pathlib import Path
 import numpy as np
 
 from ...coupling.particle_side import ParticleSide, StepReply
-from ...exchange.profile import StepProfile
+from ...runtime.exchange.profile import StepProfile
 from ...gas.mesh import block_mesh
-from ...heap import keep_freed_memory
-from ...process import pid_alive
-from ...rundir import RunDir
+from ...runtime.heap import keep_freed_memory
+from ...runtime.process import pid_alive
+from ...rundir.layout import RunDir
 from ...scene import scene_from_dict
 from .deck import DECK_FILE
 from .exchange import DemExchange, restart_file_name

@@ -22,7 +22,7 @@ import numpy as np
 from ...errors import SolverFailed
 from ...output.contacts import ContactFrame
 from ...output.particles import ParticleFrame
-from ...placement import FROZEN_TYPE, MOBILE_TYPE, InitialState, initial_state
+from ...initial.placement import FROZEN_TYPE, MOBILE_TYPE, InitialState, initial_state
 from ...scene import Scene
 from ..base import NEIGHBOUR_SKIN_DIAMETERS
 from .forces import contact_kernel, contact_law

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...contact_theory import hertz_beta
+from ...scene.contact_theory import hertz_beta
 from ...scene import Scene
 from ...scene.model import HertzContact
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import SolverFailed
-from ...rundir import RunDir
+from ...rundir.layout import RunDir
 from ...scene import Scene
 from . import thermo
 from .cadence import Cadence

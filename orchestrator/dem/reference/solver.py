@@ -18,12 +18,12 @@ import time
 from pathlib import Path
 from typing import Optional
 
-from ... import checkpoint
+from ...rundir import checkpoint
 from ...errors import SolverFailed
 from ...output.contacts import write_contacts
 from ...output.particles import write_particles
-from ...placement import InitialState, initial_state, particle_total
-from ...rundir import RunDir
+from ...initial.placement import InitialState, initial_state, particle_total
+from ...rundir.layout import RunDir
 from ...scene import Scene
 from ..base import DemResult, DemSolver, ProgressCallback
 from ..results import collect_results
@@ -118,7 +118,7 @@ class ReferenceDem(DemSolver):
         return wall
 
     def restored_engine(self, directory: Path) -> ReferenceEngine:
-        """The engine of a checkpoint (``orchestrator.checkpoint``), continuing bit for bit."""
+        """The engine of a checkpoint (``orchestrator.rundir.checkpoint``), continuing bit for bit."""
         return ReferenceEngine.load_state(self.scene, Path(directory) / CHECKPOINT_FILE)
 
     def save_checkpoint(self, run_dir: Path, eng: ReferenceEngine) -> None:

@@ -13,7 +13,7 @@ log was opened).
 
 from __future__ import annotations
 
-from ...placement import particle_total
+from ...initial.placement import particle_total
 from ...scene import Scene
 from .engine import ReferenceEngine
 

@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 from typing import Callable, Sequence
 
-from ...runlock import RunLock
+from ...rundir.lock import RunLock
 from ...scene import load_scene, resolve_scene_path
 from . import inject
 from .plan import draw

@@ -12,7 +12,7 @@ import numpy as np
 
 from ...errors import ResultReadError
 from ...output.particles import particle_files, read_particles
-from ...rundir import RunDir
+from ...rundir.layout import RunDir
 
 SKIPPED = (RunDir.CHECKPOINT_STAGING, f"{RunDir.POST}/{RunDir.INCOMPLETE}")
 """A checkpoint being built, and the snapshots a failed run set aside: both are meant to be partial."""

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
-from ...process import pid_alive
-from ...rundir import RunDir
+from ...runtime.process import pid_alive
+from ...rundir.layout import RunDir
 
 LIVE_WITHIN_S = 120.0
 STOP_WITHIN_S = 30.0

@@ -9,8 +9,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Optional
 
-from ... import checkpoint
-from ...rundir import RunDir
+from ...rundir import checkpoint
+from ...rundir.layout import RunDir
 from . import checks, inject
 from .plan import Trial
 
