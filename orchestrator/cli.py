@@ -36,7 +36,7 @@ GAS_RANKS_HELP = "MPI ranks of sandFoam (mpirun -np M; the mesh is cut into M bl
 
 
 def _ranks(dem_ranks: int, gas_ranks: int):
-    from .runtime.parallel import Ranks
+    from .run.ranks import Ranks
 
     return Ranks(dem=dem_ranks, gas=gas_ranks)
 
@@ -59,7 +59,7 @@ def render(
     """Write the run directory (decks, OpenFOAM case, run.json) without running."""
     from .rundir.claim import claimed_run_dir
     from .dem.registry import require
-    from .inputs.input_set import render_run_files
+    from .run.inputs import render_run_files
     from .rundir.layout import RunDir
     from .scene import load_scene, resolve_scene_path
 
@@ -69,7 +69,7 @@ def render(
         ranks = _ranks(dem_ranks, gas_ranks)
         files = render_run_files(sc, str(path), require(dem), ranks)
         if slurm:
-            from .runtime.cluster import SLURM_SCRIPT, slurm_script
+            from .run.cluster import SLURM_SCRIPT, slurm_script
 
             files[SLURM_SCRIPT] = slurm_script(sc, path, Path(outdir), dem, ranks)
         with claimed_run_dir(outdir, overwrite=overwrite, command="sandstorm render") as run_dir:
@@ -147,7 +147,7 @@ def check(
     gas_ranks: int = typer.Option(1, "--gas-ranks", help=GAS_RANKS_HELP),
 ) -> None:
     """Pre-flight checks (time step, overlaps, CFL, drag response, cell size, frozen bed, ranks)."""
-    from .runtime.parallel import rank_findings
+    from .run.ranks import rank_findings
     from .checks.preflight import preflight
     from .scene import load_scene, resolve_scene_path
 

@@ -41,7 +41,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable, Iterator
 
-from ..coupling.coupler import run_coupled
+from ..run.coupled import run_coupled
 from ..dem.liggghts.runner import LiggghtsSolver
 from ..runtime.exchange.profile import read_profile
 from ..scene import Scene, load_scene

@@ -45,7 +45,7 @@ from ..dem.liggghts.library import LiggghtsLibrary
 from ..dem.liggghts.runner import LiggghtsSolver
 from ..errors import SolverFailed
 from ..gas.initial import scene_start
-from ..gas.mesh import block_mesh
+from ..inputs.mesh import block_mesh
 from ..scene import Scene, load_scene, scene_from_dict
 from .scenes import seed_sized
 

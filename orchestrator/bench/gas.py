@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..gas import GasSolver, OpenFOAMProfile, case_options
-from ..gas.mesh import block_mesh
+from ..inputs.mesh import block_mesh
 from ..scene import scene_from_dict
 
 

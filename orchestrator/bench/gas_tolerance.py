@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ..rundir import checkpoint
-from ..coupling.coupler import run_coupled
+from ..run.coupled import run_coupled
 from ..runtime.exchange.profile import read_profile
 from ..gas.case import case_options
 from ..gas.foamio import read_internal_field, time_dirs

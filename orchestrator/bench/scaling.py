@@ -20,7 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from ..coupling.coupler import run_coupled
+from ..run.coupled import run_coupled
 from ..runtime.exchange.profile import read_profile
 from ..scene import Scene, load_scene
 from .scenes import seed_sized

@@ -20,7 +20,7 @@ from functools import partial
 import numpy as np
 
 from ..coupling.voidfraction import void_fraction, volume_shares
-from ..gas.mesh import block_mesh
+from ..inputs.mesh import block_mesh
 from ..runtime.heap import keep_freed_memory
 from ..scene import load_scene
 from .neighbour_bins import scene_and_state

@@ -15,7 +15,7 @@ from .limits import CFL_ERROR, CFL_WARN, DEEP_BED_DIAMETERS, DENSE_SLAB_FRACTION
 from ..initial.placement import initial_state
 from ..scene import Scene
 from ..scene.model import HertzContact, HookeStiffnessContact
-from ..runtime.watchdog import initial_overlap_findings
+from .bounds import initial_overlap_findings
 
 
 def _grade(code: str, value: float, warn: float, error: float, message: str) -> list[Finding]:
@@ -139,7 +139,7 @@ def _deep_bed(scene: Scene) -> list[Finding]:
 
 
 def _fluid(scene: Scene) -> list[Finding]:
-    from ..gas.mesh import block_mesh
+    from ..inputs.mesh import block_mesh
 
     found = []
     gas = scene.gas

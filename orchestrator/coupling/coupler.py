@@ -32,11 +32,12 @@ Checkpoints (``orchestrator.rundir.checkpoint``) are written every
 run from the last complete one (the reference DEM then repeats the uninterrupted run bit
 for bit).
 
-The loop in steps: :class:`Cadence` (what happens at which fluid step), :class:`CouplerState`
+The loop in steps: a ``orchestrator.rundir.cadence.Cadence`` in fluid steps (what happens when), :class:`CouplerState`
 (what is carried between steps, loaded on a restart and saved in a checkpoint) and
 :class:`CouplerLoop` (start, one method per schedule, the bookkeeping after a step, failure
-handling). ``run_coupled`` takes the gas solver and the DEM peer as arguments, so that the
-loop runs in unit tests with stand-ins.
+handling). :func:`couple` runs it between a :class:`~orchestrator.coupling.ports.GasPort` and a
+:class:`~orchestrator.coupling.ports.ParticlePort` it is given (``orchestrator.run.coupled`` builds
+sandFoam's and the DEM's; the unit tests pass stand-ins).
 """
 
 from __future__ import annotations
@@ -52,19 +53,17 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..rundir import checkpoint
-from ..dem.base import DemPeer
-from ..dem.registry import make_peer
+from ..rundir.cadence import Cadence
 from ..errors import SandstormError, SolverFailed
-from ..runtime.exchange.location import place_for
 from ..runtime.exchange.profile import StepProfile
 from ..runtime.heap import keep_freed_memory
 from ..output.incomplete import aside_note, set_aside_incomplete
 from ..rundir.layout import RunDir, write_atomic
 from ..scene import Scene
 from ..runtime.watchdog import Watchdog, WatchdogReport
-from .local import LocalParticles
 from .momentum import lag_carry, momentum_imbalance
 from .particle_side import StepReply, held
+from .ports import GasPort, ParticlePort
 from .rest import RestWatch
 
 STOP_GRACE_S = 5.0
@@ -103,42 +102,6 @@ def transport_rate(scene: Scene, sum_vx_m_s: float) -> float:
     """Q = m sum u_x / (L_x depth), kg m^-1 s^-1 (the integral of q(y) over the height), from the
     particles' sum of u_x (the census's)."""
     return float(scene.particles.mass_kg * sum_vx_m_s / (scene.domain.length_x_m * scene.depth_m))
-
-
-@dataclass(frozen=True)
-class Cadence:
-    """How often the loop does what, in fluid steps, for one run segment."""
-
-    last: int
-    """the segment's last fluid step"""
-    dem_steps: int
-    """DEM steps per fluid step"""
-    q_every: int
-    csv_every: int
-    """transport.csv is rewritten at every particle output: a long run's Q(t) can be watched"""
-    checkpoint_every: int
-    """0: at the end only; -1: never (a run cut short by max_fluid_steps, as benchmarks do)"""
-
-    @classmethod
-    def of(cls, scene: Scene, max_fluid_steps: Optional[int] = None) -> "Cadence":
-        last = scene.fluid_steps if max_fluid_steps is None else min(scene.fluid_steps, max_fluid_steps)
-        return cls(
-            last=last,
-            dem_steps=scene.coupling.dem_steps_per_fluid_step,
-            q_every=scene.fluid_steps_per_thermo,
-            csv_every=scene.fluid_steps_per_output,
-            checkpoint_every=scene.fluid_steps_per_checkpoint if max_fluid_steps is None else -1,
-        )
-
-    def samples_q(self, n: int) -> bool:
-        return n % self.q_every == 0 or n == self.last
-
-    def writes_csv(self, n: int) -> bool:
-        return n % self.csv_every == 0
-
-    def checkpoints(self, n: int) -> bool:
-        ck = self.checkpoint_every
-        return ck >= 0 and (n == self.last or (ck != 0 and n % ck == 0))
 
 
 @dataclass
@@ -189,50 +152,13 @@ class _Phases:
         timing.dem_s += self.t4 - self.t3
 
 
-def run_coupled(
-    scene: Scene,
-    run_dir: Path,
-    dem: str = "liggghts",
-    progress: Optional[Callable[[int, int], None]] = None,
-    live: Optional[dict] = None,
-    max_fluid_steps: Optional[int] = None,
-    restart: bool = False,
-    *,
-    gas=None,
-    peer: Optional[DemPeer] = None,
-    dem_ranks: int = 1,
-    gas_ranks: int = 1,
-) -> CoupledResult:
-    """Run the coupled scene in ``run_dir``; with ``restart`` continue from its last checkpoint.
-
-    ``gas`` (a ``GasSolver``) and ``peer`` (a ``DemPeer``) default to sandFoam and the DEM
-    named by ``dem`` (on ``dem_ranks`` MPI ranks, sandFoam on ``gas_ranks``); unit tests pass
-    light stand-ins instead.
-    """
-    from ..gas.case import case_options
-    from ..gas.forcing import set_forcing
-    from ..gas.mesh import block_mesh
-    from ..gas.solver import GasSolver
-
-    mesh = block_mesh(scene)
-    cadence = Cadence.of(scene, max_fluid_steps)
-    t_start = time.perf_counter()
-    state = CouplerState.fresh(mesh.n_cells)
-    restore = None
-    place = place_for(run_dir)
-    if restart:
-        restore, info = checkpoint.prepare_restart(run_dir, scene, dem, GasSolver.case_dir(run_dir))
-        state = CouplerState.load(restore, info.step)
-        options = case_options(scene, start_time=info.gas_time)
-        set_forcing(GasSolver.case_dir(run_dir) / info.gas_time, scene, options)
-        if gas is None:
-            gas = GasSolver(scene, options=options, exchange_dir=place.gas, ranks=gas_ranks)
-    if gas is None:
-        gas = GasSolver(scene, exchange_dir=place.gas, ranks=gas_ranks)
-    if peer is None:
-        peer = make_peer(dem, scene, run_dir, exchange_dir=place.dem, ranks=dem_ranks)
-    if not getattr(peer, "computes_particle_side", False):
-        peer = LocalParticles(peer, scene, mesh)
+def couple(scene: Scene, run_dir: Path, mesh, gas: GasPort, peer: ParticlePort, *, dem: str, cadence: Cadence,
+           state: CouplerState, restore: Optional[Path] = None,
+           progress: Optional[Callable[[int, int], None]] = None, live: Optional[dict] = None,
+           t_start: Optional[float] = None) -> CoupledResult:
+    """Run the fluid steps of one segment between the two ports; ``state`` and ``restore`` (a
+    checkpoint directory) continue a restarted run. ``orchestrator.run.coupled`` builds the ports."""
+    t_start = time.perf_counter() if t_start is None else t_start
     loop = None
     try:
         gas.write_input(run_dir)
@@ -246,7 +172,6 @@ def run_coupled(
     finally:
         if loop is not None:
             loop.close()
-        place.release()
     transport = state.transport()
     _write_transport(run_dir, transport)
     loop.timing.extra = {"gas_exchange": _gas_timing(gas), "dem_exchange": dict(peer.timing)}
@@ -268,7 +193,7 @@ def run_coupled(
 class CouplerLoop:
     """The fluid-step loop of one run segment, step by step (see the module docstring)."""
 
-    def __init__(self, scene: Scene, run_dir: Path, dem: str, mesh, gas, peer: DemPeer, cadence: Cadence,
+    def __init__(self, scene: Scene, run_dir: Path, dem: str, mesh, gas: GasPort, peer: ParticlePort, cadence: Cadence,
                  state: CouplerState, progress: Optional[Callable[[int, int], None]] = None,
                  live: Optional[dict] = None):
         self.scene, self.run_dir, self.dem = scene, run_dir, dem
@@ -366,13 +291,13 @@ class CouplerLoop:
         """Q sample, transport.csv, checkpoint and progress, each at its own cadence."""
         self.state.step = n
         self.timing.fluid_steps = n
-        if self.cadence.samples_q(n):
+        if self.cadence.samples(n):
             q = transport_rate(self.scene, self.reply.census.sum_vx_m_s)
             self.state.rows.append((n * self.dt_f, q))
             if self.live is not None:
                 self.live["Q"] = q
             self.ended_at_rest = self.rest.sample(n * self.dt_f, q) and n < self.cadence.last
-        if self.cadence.writes_csv(n):
+        if self.cadence.outputs(n):
             _write_transport(self.run_dir, self.state.transport())
         if self.cadence.checkpoints(n):
             self.write_checkpoint(n)
@@ -385,7 +310,7 @@ class CouplerLoop:
         t_n = n * self.dt_f
         info = checkpoint.CheckpointInfo(
             step=n, time_s=t_n, dem_step=n * self.cadence.dem_steps, dem=self.dem,
-            gas_time=checkpoint.gas_time_name(self.gas.case, t_n), scene=checkpoint.comparable(self.scene),
+            gas_time=self.gas.checkpoint_time(t_n), scene=checkpoint.comparable(self.scene),
         )
 
         def fill(staging: Path) -> None:
@@ -443,7 +368,7 @@ def coupler_profile(timing: CouplingTiming) -> StepProfile:
     return prof
 
 
-def _gas_timing(gas) -> dict:
+def _gas_timing(gas: GasPort) -> dict:
     t = gas.timing
     return {"steps": t.steps, "write_s": t.write_s, "wait_s": t.wait_s, "wait_cpu_s": t.wait_cpu_s,
             "read_s": t.read_s, "wake": dict(t.wake)}
@@ -455,13 +380,13 @@ def _write_transport(run_dir: Path, rows: np.ndarray) -> None:
     write_atomic(RunDir(run_dir).transport_csv, "\n".join(lines) + "\n")
 
 
-def _write_pids(run_dir: Path, gas, peer) -> None:
+def _write_pids(run_dir: Path, gas: GasPort, peer: ParticlePort) -> None:
     rec = {
         "coupler": os.getpid(),
-        "sandFoam": gas.proc.pid if gas.proc is not None else None,
+        "sandFoam": gas.pid,
         "dem": peer.pid,
         "dem_solver": peer.name,
-        "gas_exchange": str(gas.exchange.dir) if getattr(gas, "exchange", None) is not None else None,
+        "gas_exchange": str(gas.exchange_path) if gas.exchange_path is not None else None,
     }
     write_atomic(RunDir(run_dir).pids_json, json.dumps(rec) + "\n")
 
@@ -482,14 +407,14 @@ def _write_failure(run_dir: Path, exc: BaseException, step: int, t: float, note:
         pass
 
 
-def _stop_quietly(peer, gas) -> None:
+def _stop_quietly(peer: ParticlePort, gas: GasPort) -> None:
     """Ask both solvers to stop (each writes its last output), killing whichever does not in time."""
     try:
         peer.stop(timeout_s=STOP_GRACE_S)
     except BaseException:
         pass
     try:
-        if gas.proc is not None and gas.proc.poll() is None:
+        if gas.running:
             gas.stop(timeout_s=STOP_GRACE_S)
     except BaseException:
         pass

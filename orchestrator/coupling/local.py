@@ -1,4 +1,4 @@
-"""A DEM that hands the coupler its particles (a :class:`DemPeer`), seen as a particle side.
+"""A DEM that hands the coupler its particles (a :class:`HandOverDem`), seen as a particle side.
 
 The coupler talks to every DEM the same way (``orchestrator.coupling.particle_side``): it
 posts the gas velocity of each fluid step and gets a :class:`StepReply` back. A DEM that
@@ -11,18 +11,60 @@ runs here, where that DEM's particles are.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
+from typing import Optional, Protocol
 
 import numpy as np
 
-from ..dem.base import DemPeer
 from .particle_side import ParticleSide, StepReply
 
 
-class LocalParticles:
-    """The particle side of a :class:`DemPeer` in this process."""
+class HandOverDem(Protocol):
+    """A DEM that returns its particles' state to the coupler's process (the reference DEM, the
+    unit tests' stand-ins): :class:`LocalParticles` makes it a
+    :class:`~orchestrator.coupling.ports.ParticlePort`.
 
-    def __init__(self, peer: DemPeer, scene, mesh):
+    ``start()`` returns the initial (ids, x, v); ``send(n, force)`` hands over the forces of
+    fluid step n, held for its DEM steps, and ``receive(n)`` returns the state (x, v) after
+    them (``advance`` is both in turn). ``save_checkpoint(n, directory)`` puts the DEM's state
+    after fluid step n into a checkpoint being built; ``start(..., restore=directory)``
+    continues from one. ``stop(timeout_s)`` ends cleanly; ``close()`` is safe to call twice.
+    """
+
+    name: str
+    label: str
+    run_dir: Path
+    timing: dict
+    """seconds spent writing, waiting and reading exchanges"""
+
+    @property
+    def log_file(self) -> Path: ...
+
+    @property
+    def pid(self) -> Optional[int]:
+        """The DEM's process id, None when it runs in the coupler's process."""
+
+    def write_input(self) -> None: ...
+
+    def start(self, first_step: int = 0, last_step: Optional[int] = None, checkpoint_every: int = 0,
+              restore: Optional[Path] = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+
+    def send(self, step: int, force: np.ndarray) -> None: ...
+
+    def receive(self, step: int) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def advance(self, step: int, force: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def save_checkpoint(self, step: int, directory: Path) -> None: ...
+
+    def stop(self, timeout_s: float = 30.0) -> None: ...
+
+    def close(self) -> None: ...
+
+
+class LocalParticles:
+    """The particle side of a :class:`HandOverDem` in this process (a ``ParticlePort``)."""
+
+    def __init__(self, peer: HandOverDem, scene, mesh):
         self.peer = peer
         self.scene, self.mesh = scene, mesh
         self.concurrent = scene.coupling.schedule == "concurrent"

@@ -2,7 +2,7 @@
 
 The coupler deals in cells only: it hands the particle side the gas velocity per cell and
 gets back, per cell, the void fraction and the gas's drag terms for the next gas step, the
-drag the particles received, and a census of the particles (``orchestrator.coupling.census``).
+drag the particles received, and a census of the particles (``orchestrator.checks.census``).
 Everything per particle (void-fraction shares, interpolation, drag, the force each particle
 gets) happens in :class:`ParticleSide`, which runs in the coupler's process for a DEM that
 lives there (``orchestrator.coupling.local``) and on every LIGGGHTS rank for its own
@@ -27,7 +27,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from .census import ParticleCensus, bounded_axes
+from ..checks.census import ParticleCensus, bounded_axes
 from .momentum import GasFeed, particle_force, prepare_exchange, voids_of
 from .voidfraction import VoidFraction, bound_gas_fraction
 

@@ -2,7 +2,10 @@
 
 A :class:`DemSolver` runs a dry scene on its own: it renders its input into a run
 directory, runs it, and reads its results back into the same :class:`DemResult`.
-A :class:`DemPeer` is the same DEM driven by the coupler one fluid step at a time.
+Its peer is the same DEM driven by the coupler one fluid step at a time: a
+``orchestrator.coupling.ports.ParticlePort`` (LIGGGHTS' peer, which computes the particle side in its
+worker) or a ``orchestrator.coupling.local.HandOverDem`` that the registry wraps in
+``LocalParticles`` (the reference DEM).
 Both write the same run directory layout (``orchestrator.rundir.layout``):
 
     log.<solver>             everything the solver printed
@@ -17,13 +20,14 @@ Adding a third DEM:
 
 1. create ``orchestrator/dem/<name>/`` with a ``DemSolver`` subclass (``name``, ``label``,
    ``input_files``, ``execute``, ``read_results``; ``results.collect_results`` reads the
-   shared snapshot layout; ``execute`` writes checkpoints and continues from one) and a class
-   that satisfies ``DemPeer`` (``stop(timeout_s)``
-   included; ``pid`` None when it runs in the coupler's process);
-2. add one line to ``orchestrator.dem.registry.BACKENDS`` naming both classes;
+   shared snapshot layout; ``execute`` writes checkpoints and continues from one) and a peer
+   that satisfies ``ParticlePort`` or ``HandOverDem`` (``pid`` None when it runs in the
+   coupler's process);
+2. add one line to ``orchestrator.dem.registry.BACKENDS`` naming both classes and which port its
+   peer is;
 3. write the same outputs as the others (same snapshot steps, same fields), so that
    ``sandstorm compare``, the statistics and the report read them unchanged;
-4. add it to the parametrised tests (``tests/test_liggghts_runs.py``, the coupled runs).
+4. add it to the parametrised tests (``tests/dem/liggghts/test_liggghts_runs.py``, the coupled runs).
 """
 
 from __future__ import annotations
@@ -31,9 +35,8 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Optional, Protocol
+from typing import Callable, Optional
 
-import numpy as np
 
 from ..rundir.layout import RunDir
 from ..scene import Scene
@@ -95,46 +98,3 @@ class DemSolver(ABC):
     @abstractmethod
     def read_results(self, run_dir: Path) -> DemResult:
         """Read back what the run wrote; raise ResultReadError when it is incomplete."""
-
-
-class DemPeer(Protocol):
-    """A DEM as the coupler drives it: the same calls for every DEM.
-
-    ``start()`` returns the initial (ids, x, v); ``send(n, force)`` hands over the forces of
-    fluid step n, held for its DEM steps, and ``receive(n)`` returns the state (x, v) after
-    them (``advance`` is both in turn; a DEM in its own process starts advancing at
-    ``send``, so the coupler can run the gas meanwhile). ``save_checkpoint(n, directory)``
-    puts the DEM's state after fluid step n into a checkpoint being built;
-    ``start(..., restore=directory)`` continues from one. ``stop(timeout_s)`` ends cleanly
-    within ``timeout_s``; ``close()`` frees what is left, and is safe to call twice.
-    """
-
-    name: str
-    label: str
-    run_dir: Path
-    timing: dict[str, float]
-    """Seconds spent writing, waiting and reading exchange files."""
-
-    @property
-    def log_file(self) -> Path: ...
-
-    @property
-    def pid(self) -> Optional[int]:
-        """The DEM's process id, None when it runs in the coupler's process."""
-
-    def write_input(self) -> None: ...
-
-    def start(self, first_step: int = 0, last_step: Optional[int] = None, checkpoint_every: int = 0,
-              restore: Optional[Path] = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
-
-    def send(self, step: int, force: np.ndarray) -> None: ...
-
-    def receive(self, step: int) -> tuple[np.ndarray, np.ndarray]: ...
-
-    def advance(self, step: int, force: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
-
-    def save_checkpoint(self, step: int, directory: Path) -> None: ...
-
-    def stop(self, timeout_s: float = 30.0) -> None: ...
-
-    def close(self) -> None: ...

@@ -12,9 +12,11 @@ from importlib import import_module
 from pathlib import Path
 from typing import Optional
 
+from ..coupling.local import LocalParticles
+from ..coupling.ports import ParticlePort
 from ..errors import SandstormError, UsageError
 from ..scene import Scene
-from .base import DemPeer, DemSolver
+from .base import DemSolver
 
 
 @dataclass(frozen=True)
@@ -22,7 +24,10 @@ class DemBackend:
     solver: str
     """``module:Class`` of its DemSolver"""
     peer: str
-    """``module:Class`` of its DemPeer"""
+    """``module:Class`` of its peer"""
+    hands_over_particles: bool = False
+    """its peer is a ``HandOverDem`` (the particle side then runs in the coupler's process), else a
+    ``ParticlePort`` (it computes the particle side itself)"""
     parallel: bool = False
     """whether both take ``ranks`` (MPI ranks) in their constructor"""
 
@@ -30,7 +35,8 @@ class DemBackend:
 BACKENDS = {
     "liggghts": DemBackend("orchestrator.dem.liggghts.runner:LiggghtsSolver", "orchestrator.dem.liggghts.peer:LiggghtsPeer",
                            parallel=True),
-    "reference": DemBackend("orchestrator.dem.reference.solver:ReferenceDem", "orchestrator.dem.reference.peer:ReferencePeer"),
+    "reference": DemBackend("orchestrator.dem.reference.solver:ReferenceDem", "orchestrator.dem.reference.peer:ReferencePeer",
+                            hands_over_particles=True),
 }
 
 
@@ -51,11 +57,13 @@ def make_solver(name: str, scene: Scene, ranks: int = 1, **kwargs) -> DemSolver:
     return _load(name, "solver")(scene, **_with_ranks(name, ranks, kwargs))
 
 
-def make_peer(name: str, scene: Scene, run_dir: Path, exchange_dir: Optional[Path] = None,
-              ranks: int = 1) -> DemPeer:
-    """The DEM ``name`` as the coupler's peer in ``run_dir`` on ``ranks`` MPI ranks; a DEM in its
-    own process exchanges through ``exchange_dir`` (default: in the run directory)."""
-    return _load(name, "peer")(scene, Path(run_dir), exchange_dir=exchange_dir, **_with_ranks(name, ranks, {}))
+def make_peer(name: str, scene: Scene, run_dir: Path, mesh, exchange_dir: Optional[Path] = None,
+              ranks: int = 1) -> ParticlePort:
+    """The DEM ``name`` as the coupler's particle port in ``run_dir`` on ``ranks`` MPI ranks, over the
+    gas ``mesh``; a DEM in its own process exchanges through ``exchange_dir`` (default: in the run
+    directory)."""
+    peer = _load(name, "peer")(scene, Path(run_dir), exchange_dir=exchange_dir, **_with_ranks(name, ranks, {}))
+    return LocalParticles(peer, scene, mesh) if BACKENDS[name].hands_over_particles else peer
 
 
 def _with_ranks(name: str, ranks: int, kwargs: dict) -> dict:

@@ -24,7 +24,7 @@ from ..scene import Scene
 from ..inputs.templating import templates_root
 from .closure import K_EPSILON_CLOSURES, KAPPA, MIXING_LENGTH_FORMS, PHI_MAX, R_C, RAS_MODEL_NAMES, KEpsilonCoeffs, TwoPhaseCoeffs, is_turbulent, log_law_kappa
 from .initial import scene_start
-from .mesh import block_mesh, grading_sections
+from ..inputs.mesh import block_mesh, grading_sections
 
 Mode = Literal["coupled", "standalone"]
 FieldValue = Union[float, tuple, list, np.ndarray]
@@ -291,7 +291,7 @@ def render_case(
 
     ``fields`` may give initial U and, for standalone runs, alpha, Ksl and Sdrag:
     a number (vector: 3 numbers) for a uniform field or one value per cell in
-    blockMesh order (see orchestrator.gas.mesh).
+    blockMesh order (see orchestrator.inputs.mesh).
     """
     options = options or case_options(scene)
     fields = dict(fields or {})

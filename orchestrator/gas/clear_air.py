@@ -19,7 +19,7 @@ from ..errors import SetupError
 from ..scene import Scene
 from .case import SolverControls, case_options
 from .closure import K_EPSILON_CLOSURES, KEpsilonCoeffs, is_turbulent, log_law_kappa
-from .mesh import block_mesh
+from ..inputs.mesh import block_mesh
 from .solver import GasSolver
 
 START_FRACTION = 0.8

@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+from ..scene.model import K_EPSILON_CLOSURES
+
 KAPPA = 0.41
 """von Karman constant of the mixing-length closures (Duran et al. 2012 use 0.4; 0.41 is the
 value of the clear-air log-law tests)."""
@@ -24,7 +26,6 @@ bed; the 2D slab of spheres packs at about 0.55-0.6 solid volume per cell volume
 R_C = 7.0
 """Duran, Andreotti & Claudin 2012: the Reynolds number of the viscous damping of the length."""
 
-K_EPSILON_CLOSURES = ("k-epsilon", "k-epsilon-two-phase")
 RAS_MODEL_NAMES = {
     "k-epsilon": "kEpsilon",
     "k-epsilon-two-phase": "twoPhaseKEpsilon",

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SetupError
-from .mesh import BlockMesh
+from ..inputs.mesh import BlockMesh
 
 DICT = "system/decomposeParDict"
 PROCESSOR_GLOB = "processor[0-9]*"
@@ -97,7 +97,7 @@ def decompose_dict(scene, ranks: int, mode: str = "coupled") -> str:
     """system/decomposeParDict of the scene's gas case on ``ranks`` ranks (SetupError if the
     mesh does not split so)."""
     from .case import render_template
-    from .mesh import block_mesh
+    from ..inputs.mesh import block_mesh
 
     split = plan(block_mesh(scene), ranks)
     return render_template("system/decomposeParDict.j2",

@@ -8,14 +8,13 @@ and makes the two doorbells: ``sandFoam.bell`` (the coupler rings it after ``to_
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Optional
 
 import numpy as np
 
-from ..runtime.exchange.doorbell import BELL_SUFFIX, Doorbell, bell_path, bells_wanted, make_bells
-from ..runtime.exchange.records import KIND_FROM_GAS, KIND_MESH, KIND_TO_GAS, STOP_FILE, Record, read_record, step_file, write_record
+from ..runtime.exchange.directory import ExchangeDirectory
+from ..runtime.exchange.records import KIND_FROM_GAS, KIND_MESH, KIND_TO_GAS, Record, read_record, write_record
 
 FLAG_TURBULENT = 1
 
@@ -29,55 +28,32 @@ GAS_READER = "sandFoam"
 COUPLER_READER = "coupler"
 
 
-class Exchange:
-    """The exchange directory of one gas solver (one place per solver, not per rank)."""
+class Exchange(ExchangeDirectory):
+    """The exchange directory of one gas solver, the coupler's side (one place per solver, not per rank)."""
 
     def __init__(self, directory: Path):
-        self.dir = Path(directory)
-        self.inbox: Optional[Doorbell] = None
-        """the coupler's bell, rung by sandFoam (None: poll the directory)"""
-        self.outbox: Optional[Doorbell] = None
-        """sandFoam's bell, rung by the coupler"""
+        super().__init__(directory, me=COUPLER_READER, peer=GAS_READER)
 
     def to_gas(self, step: int) -> Path:
-        return self.dir / step_file("to_gas", step)
+        return self.record("to_gas", step)
 
     def from_gas(self, step: int) -> Path:
-        return self.dir / step_file("from_gas", step)
+        return self.record("from_gas", step)
 
     @property
     def mesh_file(self) -> Path:
         return self.dir / MESH_FILE
 
     @property
-    def stop_file(self) -> Path:
-        return self.dir / STOP_FILE
-
-    @property
     def pid_file(self) -> Path:
         return self.dir / PID_FILE
 
     def prepare(self, coupler_pid: Optional[int] = None, bells: Optional[bool] = None) -> None:
-        """Create the directory empty of records (stale files would confuse a new run), with
-        the coupler's pid and, where the file system allows, the two doorbells."""
-        self.dir.mkdir(parents=True, exist_ok=True)
-        for f in self.dir.iterdir():
-            if f.is_file() and (f.suffix in (".bin", ".tmp") or f.name in (STOP_FILE, PID_FILE)):
-                f.unlink()
-            elif f.name.endswith(BELL_SUFFIX):
-                f.unlink()
+        """The directory empty of records, with the coupler's pid (sandFoam watches it) and,
+        where the file system allows, the two doorbells."""
+        super().prepare(bells)
         if coupler_pid is not None:
-            tmp = self.dir / ("." + PID_FILE + ".tmp")
-            tmp.write_text(f"{coupler_pid}\n")
-            os.replace(tmp, self.pid_file)
-        self.close()
-        if (bells_wanted() if bells is None else bells) and make_bells(self.dir, (GAS_READER, COUPLER_READER)):
-            self.inbox = Doorbell(bell_path(self.dir, COUPLER_READER))
-            self.outbox = Doorbell(bell_path(self.dir, GAS_READER))
-
-    def ring(self) -> None:
-        if self.outbox is not None:
-            self.outbox.ring()
+            self.write_atomic(PID_FILE, f"{coupler_pid}\n")
 
     def write_to_gas(
         self, step: int, alpha: np.ndarray, ksl: np.ndarray, source: np.ndarray, *, time: float
@@ -99,15 +75,3 @@ class Exchange:
 
     def read_mesh(self) -> Record:
         return read_record(self.mesh_file, kind=KIND_MESH, ncols=len(MESH_COLUMNS))
-
-    def request_stop(self) -> None:
-        tmp = self.dir / ("." + STOP_FILE + ".tmp")
-        tmp.write_text("stop\n")
-        os.replace(tmp, self.stop_file)
-        self.ring()
-
-    def close(self) -> None:
-        for bell in (self.inbox, self.outbox):
-            if bell is not None:
-                bell.close()
-        self.inbox = self.outbox = None

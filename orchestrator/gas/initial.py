@@ -24,7 +24,7 @@ import numpy as np
 from ..initial.placement import initial_state
 from ..scene import Scene
 from .closure import K_EPSILON_CLOSURES, PHI_MAX, KEpsilonCoeffs, is_turbulent, log_law_kappa
-from .mesh import block_mesh
+from ..inputs.mesh import block_mesh
 
 BAGNOLD_Z0_DIAMETERS = 1.0 / 30.0
 """Roughness length of a quiescent grain bed, z0 = d/30 (Bagnold 1941)."""

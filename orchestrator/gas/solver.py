@@ -37,12 +37,12 @@ from ..runtime.process import share_priority
 from ..rundir.layout import RunDir
 from ..scene import Scene
 from .case import CaseOptions, FieldValue, case_options, render_case, write_case
-from .decomposition import Decomposition, decompose, plan, processor_dirs, reconstruct
+from .decomposition import Decomposition, decompose, plan, reconstruct
 from ..runtime.exchange.records import Record
-from ..runtime.exchange.wait import wait_for_file
 from .exchange import FLAG_TURBULENT, Exchange
-from .foamio import read_internal_field, time_dirs
-from .mesh import BlockMesh, block_mesh
+from .foam_case import FoamCase
+from .foamio import read_internal_field
+from ..inputs.mesh import BlockMesh, block_mesh
 from .profile import OpenFOAMProfile
 from .tools import launch_command, run_tool, tool_env
 
@@ -213,7 +213,7 @@ class GasSolver:
         """Before a case is set up again (a restart, on any rank count): the time directories an
         earlier parallel run left in processor*/ and not yet in the case are reconstructed, then
         the processor directories go (a parallel run decomposes afresh)."""
-        procs = processor_dirs(self.case)
+        procs = FoamCase(self.case).processors
         if not procs:
             return
         if (procs[0] / "constant" / "polyMesh").is_dir():
@@ -225,6 +225,11 @@ class GasSolver:
         """Run an OpenFOAM program in the case (argv list, log.<tool>); returns wall time."""
         assert self.case is not None, "write_input first"
         return run_tool(self.profile, self.case, tool, args, ranks=ranks, log_name=log_name)
+
+    def checkpoint_time(self, time_s: float) -> str:
+        """The serial time directory of a checkpoint at ``time_s`` (reconstructed when parallel)."""
+        assert self.case is not None, "execute first"
+        return FoamCase(self.case).written_time(time_s, lambda: self.profile)
 
     def reconstruct(self, up_to: Optional[str] = None) -> None:
         """The processors' new time directories (up to ``up_to``) as serial ones in the case
@@ -282,6 +287,20 @@ class GasSolver:
     def _alive(self) -> bool:
         return self.proc is not None and self.proc.poll() is None
 
+    @property
+    def running(self) -> bool:
+        """sandFoam's process is up."""
+        return self._alive()
+
+    @property
+    def pid(self) -> Optional[int]:
+        return self.proc.pid if self.proc is not None else None
+
+    @property
+    def exchange_path(self) -> Optional[Path]:
+        """The exchange directory of the running solver (None before ``execute``)."""
+        return self.exchange.dir if self.exchange is not None else None
+
     def _failed(self, reason: str) -> SolverFailed:
         if self._log_handle is not None:
             self._log_handle.flush()
@@ -309,7 +328,7 @@ class GasSolver:
         # without a doorbell: sleep through most of the solve (the fastest recent step), then poll
         recent = self.timing.per_step[-20:]
         expect = 0.8 * (min(recent) - self._send_s) if recent else 0.0
-        outcome = wait_for_file(path, timeout_s, self._alive, bell=self.exchange.inbox, expect_s=max(0.0, expect))
+        outcome = self.exchange.wait(path, timeout_s, self._alive, expect_s=max(0.0, expect))
         t1, c1 = time.perf_counter(), time.process_time()
         if outcome == "dead":
             rc = self.proc.poll() if self.proc else None
@@ -371,7 +390,7 @@ class GasSolver:
     def _close(self) -> None:
         if self.exchange is not None and (self.proc is None or self.proc.poll() is not None):
             if self.exchange.inbox is not None:
-                self.timing.wake = self.exchange.inbox.stats()
+                self.timing.wake = self.exchange.bell_stats()
             self.exchange.close()
         if self._log_handle is not None:
             self._log_handle.close()
@@ -403,7 +422,7 @@ class GasSolver:
     def read_results(self, run_dir: Path, time_value: Optional[float] = None) -> GasResults:
         """Fields of the latest (or the given) time directory of the case."""
         case = self.case_dir(run_dir)
-        times = time_dirs(case)
+        times = FoamCase(case).times()
         if not times:
             raise ResultReadError(f"{case}: no time directories")
         if time_value is None:

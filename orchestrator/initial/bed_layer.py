@@ -24,7 +24,7 @@ below the cap. The random numbers come from ``particles.seed`` (a stream of thei
 independent of the mobile grains' placement), so the layer is the same for every solver
 and every run of a scene.
 
-Measured (``tests/test_rough_bed.py`` prints them): 2D disks pack at an area fraction of
+Measured (``tests/initial/test_rough_bed.py`` prints them): 2D disks pack at an area fraction of
 about 0.82 in the bulk of the layer (random packing of disks: 0.80-0.84); 3D spheres at a
 volume fraction of about 0.58 (Visscher & Bolsterli: 0.582).
 """

@@ -13,8 +13,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from ..gas.closure import K_EPSILON_CLOSURES
 from ..scene import Scene
+from ..scene.model import K_EPSILON_CLOSURES
 
 
 @dataclass(frozen=True)

@@ -4,6 +4,6 @@
     tables    CSV writers (the HDF5 store is orchestrator.stats.store)
     opening   the page's top: the last snapshot drawn by orchestrator.view, the link to the movie
     html      report.html from templates/report/ (Jinja2, StrictUndefined)
-    findings  the seed paper's findings (PHYSICS.md section 6) checked: yes / no / cannot tell
+    findings  the seed paper's findings (docs/physics.md, the seed paper's findings) checked: yes / no / cannot tell
     cli       main(run_dir, window, bins, out) for ``sandstorm report``
 """

@@ -1,4 +1,4 @@
-"""The seed paper's findings (PHYSICS.md section 6) checked against a run's statistics.
+"""The seed paper's findings (docs/physics.md, the seed paper's findings) checked against a run's statistics.
 
 Each finding becomes one row: the claim, the quantity measured for it, our number
 with its uncertainty, a verdict ("yes", "no" or "cannot tell") and a one-line
@@ -494,7 +494,7 @@ def fig12(res: Analysis) -> SeedFinding:
 
 def evaluate(res: Analysis, diameter_m: float, res_short: Optional[Analysis] = None,
              fixed_top_m: float = 0.0) -> list[SeedFinding]:
-    """Every finding of PHYSICS.md section 6 against one analysis (``stats.analyse``'s result);
+    """Every finding of the seed paper (docs/physics.md) against one analysis (``stats.analyse``'s result);
     ``fixed_top_m``: the height of the fixed surface the bed rests on (``placement.fixed_top_m``)."""
     return [fig3(res, diameter_m), fig4(res), fig5(res), fig6(res), fig7(res), fig8(res),
             fig9_10(res, res_short, fixed_top_m), fig12(res)]

@@ -1,10 +1,13 @@
-"""CSV tables of the profiles (one file per binning, plus the collision levels and the gas faces)."""
+"""The profiles of an analysis as files: CSV tables (one per binning, plus the collision levels and the
+gas faces) and, beside each binning's table, the same columns as a VTK polyline along the height
+(``profiles_<binning>.vtu``, written with meshio), which ParaView plots over the height directly."""
 
 from __future__ import annotations
 
 import csv
 from pathlib import Path
 
+import meshio
 import numpy as np
 
 from ..stats.results import Analysis, Band
@@ -33,6 +36,19 @@ def write_csv(path: Path, columns: dict[str, np.ndarray]) -> None:
     tmp.replace(path)
 
 
+def write_vtk_profile(path: Path, height_m: np.ndarray, columns: dict[str, np.ndarray]) -> None:
+    """One profile as a VTK polyline: a point per bin at (0, h, 0), each column a point field
+    (its name without the unit bracket, which VTK field names do not take well)."""
+    path = Path(path)
+    h = np.asarray(height_m, dtype=float)
+    points = np.column_stack([np.zeros_like(h), h, np.zeros_like(h)])
+    lines = np.column_stack([np.arange(h.size - 1), np.arange(1, h.size)]) if h.size > 1 else np.zeros((0, 2), int)
+    data = {name.split(" [")[0]: np.asarray(v, dtype=float) for name, v in columns.items()}
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    meshio.write(tmp, meshio.Mesh(points, [("line", lines)], point_data=data), file_format="vtu")
+    tmp.replace(path)
+
+
 def write_tables(res: Analysis, out: Path, tag: str = "") -> list[str]:
     """Write the CSV files of one analysis; returns their names."""
     out = Path(out)
@@ -44,7 +60,8 @@ def write_tables(res: Analysis, out: Path, tag: str = "") -> list[str]:
             cols.update(_columns(key, prof))
         fname = f"profiles_{name}{tag}.csv"
         write_csv(out / fname, cols)
-        written.append(fname)
+        write_vtk_profile(out / f"profiles_{name}{tag}.vtu", np.asarray(b.height_m), cols)
+        written += [fname, f"profiles_{name}{tag}.vtu"]
     if res.levels is not None:
         lv = res.levels
         cols = {"height_m": np.asarray(lv.height_m), "y_m": np.asarray(lv.y_m), "selected_contacts": np.asarray(lv.samples)}

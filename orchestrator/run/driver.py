@@ -15,9 +15,9 @@ from ..errors import PreflightError, SandstormError, SceneError, UsageError
 from ..checks.preflight import preflight
 from ..runtime.progress import RunProgress
 from ..gas.clear_air import run_clear_air
-from ..inputs.input_set import render_run_files, run_record
+from .inputs import render_run_files, run_record
 from ..output.combined import write_particles_and_gas
-from ..runtime.parallel import Ranks, rank_findings
+from .ranks import Ranks, rank_findings
 from ..rundir.layout import RunDir
 from ..stats.saltation import measure_saltation
 from ..scene import load_scene, resolve_scene_path
@@ -128,7 +128,8 @@ def _run_in(scene, path: Path, run_dir: Path, dem: str, solver, show_progress: O
     rd.post.mkdir(exist_ok=True)
     coupled = None
     if scene.coupling is not None:
-        from ..coupling.coupler import q_label, run_coupled
+        from ..coupling.coupler import q_label
+        from .coupled import run_coupled
 
         live: dict = {}
         with RunProgress(f"{scene.name} ({dem} + sandFoam)", scene.time.dem_dt_s, enabled=show_progress,

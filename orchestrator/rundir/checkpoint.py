@@ -13,7 +13,8 @@
 A coupled run's gas state is the OpenFOAM time directory ``gas/<time>``, written with 17
 significant digits so the restart reads back the very numbers the solver held. It is always
 the serial (reconstructed) directory: a gas on several ranks has its processors' directory of
-the checkpoint reconstructed first (:func:`gas_time_name`), so a run checkpointed on M gas ranks
+the checkpoint reconstructed first (``orchestrator.gas.foam_case.FoamCase.written_time``), so a run
+checkpointed on M gas ranks
 restarts on any number (a parallel restart decomposes it again; orchestrator.gas.solver).
 
 A checkpoint is built in ``checkpoint.tmp/`` and renamed to ``checkpoint/`` only when
@@ -31,7 +32,7 @@ import re
 import shutil
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Callable, Optional, Protocol
 
 import numpy as np
 
@@ -183,7 +184,7 @@ def for_restart(run_dir: Path, scene: Scene, dem: str) -> tuple[Path, Checkpoint
 
 
 def prepare_restart(run_dir: Path, scene: Scene, dem: str,
-                    gas_case: Optional[Path] = None) -> tuple[Path, CheckpointInfo]:
+                    gas_case: Optional[TimeDirectories] = None) -> tuple[Path, CheckpointInfo]:
     """The checkpoint to continue from (:func:`for_restart`), with the run directory made ready:
     outputs after it removed, the logs so far kept aside."""
     directory, info = for_restart(run_dir, scene, dem)
@@ -200,7 +201,13 @@ def _differences(old, new, prefix: str = ""):
         yield f"{prefix[:-1]} was {old!r}, now {new!r}"
 
 
-def prune_after(run_dir: Path, info: CheckpointInfo, gas_case: Optional[Path]) -> list[Path]:
+class TimeDirectories(Protocol):
+    """The gas case's part in a restart (``orchestrator.gas.foam_case.FoamCase``)."""
+
+    def prune_after(self, time_s: float) -> list[Path]: ...
+
+
+def prune_after(run_dir: Path, info: CheckpointInfo, gas_case: Optional[TimeDirectories]) -> list[Path]:
     """Remove outputs written after the checkpoint (a restart writes them again), and LIGGGHTS
     restart files a stopped run left before moving them into a checkpoint. Returns them."""
     removed = [f for f in sorted(Path(run_dir).glob(RunDir.DEM_RESTART_FILES)) if f.is_file()]
@@ -213,48 +220,9 @@ def prune_after(run_dir: Path, info: CheckpointInfo, gas_case: Optional[Path]) -
             if m and int(m.group(2)) > info.dem_step:
                 f.unlink()
                 removed.append(f)
-    if gas_case is not None and gas_case.is_dir():
-        from ..gas.decomposition import processor_dirs
-
-        for folder in [gas_case, *processor_dirs(gas_case)]:
-            for d in folder.iterdir():
-                try:
-                    t = float(d.name)
-                except ValueError:
-                    continue
-                if d.is_dir() and t > info.time_s * (1 + 1e-9) + 1e-12:
-                    shutil.rmtree(d)
-                    removed.append(d)
+    if gas_case is not None:
+        removed += gas_case.prune_after(info.time_s)
     return removed
-
-
-def gas_time_name(gas_case: Path, time_s: float) -> str:
-    """Name of the gas's serial time directory at ``time_s``, reconstructed from the processor
-    directories of a parallel gas when needed; RestartError if it was not written."""
-    name = _time_dir(gas_case, time_s)
-    if name is None:
-        from ..gas.decomposition import processor_dirs, reconstruct
-        from ..gas.profile import OpenFOAMProfile
-
-        procs = processor_dirs(gas_case)
-        written = _time_dir(procs[0], time_s) if procs else None
-        if written is not None:
-            reconstruct(OpenFOAMProfile.detect(), gas_case, up_to=written)
-            name = _time_dir(gas_case, time_s)
-    if name is None:
-        raise RestartError(f"{gas_case}: no time directory at t = {time_s:g} s for the checkpoint")
-    return name
-
-
-def _time_dir(folder: Path, time_s: float) -> Optional[str]:
-    for d in folder.iterdir():
-        try:
-            t = float(d.name)
-        except ValueError:
-            continue
-        if d.is_dir() and abs(t - time_s) <= 1e-9 * max(1.0, time_s) and (d / "U").is_file():
-            return d.name
-    return None
 
 
 def set_aside_logs(run_dir: Path, step: int) -> None:

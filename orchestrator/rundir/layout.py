@@ -4,7 +4,7 @@ A run directory is an object whose known files and folders are properties (the f
 case-object idea), so each file name is spelled here once. This is a bottom-layer module:
 it imports nothing from the package but the errors, and every layer may use it.
 
-    run.json            the resolved scene and derived numbers (orchestrator.inputs.input_set)
+    run.json            the resolved scene and derived numbers (orchestrator.run.inputs)
     in.liggghts ...     the DEM's input files (orchestrator.dem.<name>)
     gas/                the OpenFOAM case, scenes with gas only (orchestrator.gas)
     log.<tool>          everything one tool printed

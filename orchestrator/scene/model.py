@@ -261,7 +261,7 @@ class GasMesh(_Frozen):
         return self.cells_y + (self.bed_zone_cells or 0)
 
 
-class GasSolver(_Frozen):
+class GasTolerances(_Frozen):
     """Tolerances of sandFoam's linear solves, OpenFOAM's normalised residuals (fvSolution's
     ``tolerance``); unset: the defaults of ``orchestrator.gas.case.SolverControls``. A restart
     may change them (docs/coupling-speed.md measures what they cost and change)."""
@@ -272,6 +272,10 @@ class GasSolver(_Frozen):
     velocity_tolerance: Optional[Annotated[float, Field(gt=0, le=1e-3)]] = Field(
         None, description="U (and k, epsilon) in the final solve converge to this (default 1e-9)"
     )
+
+
+K_EPSILON_CLOSURES = ("k-epsilon", "k-epsilon-two-phase")
+"""The gas closures that solve k and epsilon (their fields, inlet values and wall functions)."""
 
 
 class Gas(_Frozen):
@@ -301,7 +305,7 @@ class Gas(_Frozen):
         None, description="gas-only scenes (no [coupling]): the gas's time step; coupled scenes use coupling.fluid_dt_s"
     )
     mesh: GasMesh = Field(description="a [gas.mesh] table: cells_x, cells_y, ...")
-    solver: Optional[GasSolver] = Field(
+    solver: Optional[GasTolerances] = Field(
         None, description="a [gas.solver] table: pressure_tolerance, velocity_tolerance (default: 1e-6, 1e-9)"
     )
 

@@ -144,7 +144,7 @@ def dense_overlap(fraction: float = 0.10, name: str = "dense-overlap") -> dict:
 
 def dense_overlap_check(m: dict) -> Optional[str]:
     """Pushed apart: the last snapshot's overlaps are below the initial-overlap warning level."""
-    from ..runtime.watchdog import INITIAL_OVERLAP_WARN
+    from ..checks.bounds import INITIAL_OVERLAP_WARN
 
     if m["final_overlap_d"] > INITIAL_OVERLAP_WARN:
         return f"still overlapping by {m['final_overlap_d']:.3f} d at the end (not pushed apart)"

@@ -38,7 +38,8 @@ from ..errors import RunDirBusy, SandstormError
 from ..checks.preflight import preflight
 from ..rundir.lock import RunLock
 from ..scene import Scene, scene_from_dict
-from ..runtime.watchdog import Watchdog, elastic_energy_j, max_overlap_fraction
+from ..runtime.watchdog import Watchdog
+from ..checks.bounds import elastic_energy_j, max_overlap_fraction
 from .cases import CASES, Case, case_by_name
 from ..scene.tomlfile import to_toml
 
@@ -130,7 +131,7 @@ def _judge(scene: Scene, m: dict) -> list[str]:
 # ------------------------------------------------------------------ running
 def _run(scene: Scene, run_dir: Path, dem: str) -> dict:
     from ..dem.registry import make_solver
-    from ..inputs.input_set import render_run_files
+    from ..run.inputs import render_run_files
     from ..rundir.layout import RunDir
 
     watch = Watchdog(scene, run_dir)
@@ -140,7 +141,7 @@ def _run(scene: Scene, run_dir: Path, dem: str) -> dict:
     solver = make_solver(dem, scene)
     extra: dict = {}
     if scene.coupling is not None:
-        from ..coupling.coupler import run_coupled
+        from ..run.coupled import run_coupled
 
         result = run_coupled(scene, run_dir, dem)
         rep = result.watchdog

@@ -29,7 +29,7 @@ import numpy as np
 from ..errors import ResultReadError
 from ..scene import Scene
 from ..gas.foamio import read_internal_field as read_field
-from ..gas.mesh import BlockMesh, block_mesh
+from ..inputs.mesh import BlockMesh, block_mesh
 
 ALPHA_NAMES = ("alpha", "alpha.air", "voidfraction")
 C_MU = 0.09

@@ -19,8 +19,8 @@ import numpy as np
 
 from .bed import measure_bed
 from ..gas.closure import log_law_kappa
-from ..gas.foamio import read_internal_field, time_dirs
-from ..gas.mesh import block_mesh
+from ..gas.foam_case import FoamCase
+from ..inputs.mesh import block_mesh
 from ..output.particles import particle_files, read_particles
 from ..initial.placement import FROZEN_TYPE
 from ..rundir.layout import RunDir
@@ -93,14 +93,14 @@ def wind_over_bed(scene: Scene, run_dir: Path, *, from_fraction: float = 0.5) ->
     """The log-law fit of the late gas fields of a coupled run (None without gas fields)."""
     if scene.gas is None:
         return None
-    case = RunDir(run_dir).gas
-    dirs = [(t, p) for t, p in time_dirs(case) if t > 0]
+    case = FoamCase(RunDir(run_dir).gas)
+    dirs = [(t, p) for t, p in case.times() if t > 0]
     if not dirs:
         return None
     t_end = dirs[-1][0]
     chosen = [(t, p) for t, p in dirs if t >= from_fraction * t_end and (p / "U").is_file()]
     mesh = block_mesh(scene)
-    u = np.mean([mesh.by_rows(read_internal_field(p / "U", mesh.n_cells)[:, 0]) for _, p in chosen], axis=0)
+    u = np.mean([mesh.by_rows(case.field(p, "U", mesh.n_cells)[:, 0]) for _, p in chosen], axis=0)
     crest, reference = _reference_height(scene, Path(run_dir))
     d = scene.particles.diameter_m
     kappa = log_law_kappa(scene.gas.turbulence) or 0.41

@@ -33,7 +33,7 @@ from .loglaw import fit_log_law, fit_log_law_many
 from .bootstrap import bands, make_blocks, replicate_weights
 from .collisions import collision_level_sums, contact_counts, without_fixed_pairs
 from .grid import BaseGrid, Binning, base_grid, equal_binning, fine_binning
-from .results import UNITS, Analysis, BalanceRange, Band, BinningResult, Bootstrap, Gas, Levels, LogLaw, Profiles, Series, Steady, SteadySignal, TransportFit, Window
+from .results import UNITS, Analysis, BalanceRange, Band, BinningResult, Bootstrap, GasStats, Levels, LogLaw, Profiles, Series, Steady, SteadySignal, TransportFit, Window
 from .record import frozen_mapping
 from .reynolds import bulk_density, reynolds_stress
 from .rundata import RunData
@@ -272,229 +272,329 @@ def choose_window(series: StoreSeries, window: Optional[Sequence[float]] = None)
 def accumulate(h5, grid: BaseGrid, series: StoreSeries, win: WindowChoice, run: RunData, opts: Options,
                binnings: Optional[Sequence[int]], fine: bool) -> Accumulated:
     """Bootstrap blocks of the window, the bed surface, and every stored row summed per block."""
-    sc = run.scene
-    d = sc.particles.diameter_m
-    depth = sc.depth_m
-    lx = sc.domain.length_x_m
     s = h5["samples"]
-    t, Q, has_c = series.t, series.Q, series.has_c
-    rows, t0, t1, eps = win.rows, win.t0, win.t1, win.eps
-    tw = t[rows]
-    dt = float(np.median(np.diff(tw)))
-    tau = integrated_correlation_time(Q[rows], dt)
-    blocks = make_blocks(tw, tau)
-    blk = blocks.block_of(tw)
+    rows = win.rows
+    blocks, blk, tau, dt = _window_blocks(series, rows)
     nblocks = blocks.count
+    surface = _window_surface(s, grid, rows, run)
+    ns_b = np.bincount(blk, minlength=nblocks).astype(float)
+    nc_b = np.bincount(blk, weights=series.has_c[rows].astype(float), minlength=nblocks)
+    q_b = np.bincount(blk, weights=series.Q[rows], minlength=nblocks)
+    fine_top_m = surface.height_m + opts.fine_above_diameters * run.scene.particles.diameter_m if fine else None
+    acc = {b.name: _BlockSums(b, nblocks) for b in _binnings(grid, opts, binnings, fine_top_m)}
+    nlev = acc["fine"].b.stop[-1] + 1 if fine else 0
+    lev_f = np.zeros((nblocks, nlev))
+    lev_c = np.zeros((nblocks, nlev))
+    _sum_moments(s, rows, blk, acc)
+    _sum_contacts(s, rows, series.has_c, blk, acc, {"coll_f": lev_f, "coll_c": lev_c} if fine else None)
+    gas = _sum_gas(h5, win, blocks)
+    return Accumulated(blocks, nblocks, tau, dt, surface, ns_b, nc_b, q_b, acc, lev_f, lev_c, nlev, gas)
 
-    # surface from the window's mean packing
+
+def _window_blocks(series: StoreSeries, rows: np.ndarray):
+    """The window cut into blocks about one correlation time of Q long, so blocks are nearly independent.
+
+    Returns the blocks, the block of each window row, the correlation time and the snapshot interval.
+    """
+    tw = series.t[rows]
+    dt = float(np.median(np.diff(tw)))
+    tau = integrated_correlation_time(series.Q[rows], dt)
+    blocks = make_blocks(tw, tau)
+    return blocks, blocks.block_of(tw), tau, dt
+
+
+def _window_surface(s, grid: BaseGrid, rows: np.ndarray, run: RunData):
+    """The bed surface from the window's mean packing (the particle volume per base bin, summed over the rows)."""
+    sc = run.scene
     vol = np.zeros(grid.bins)
     for _, vals in iter_rows(s["moments"]["vol"], rows):
         vol += vals.sum(axis=0)
-    surface = find_surface(grid, vol, rows.size, lx, depth, d)
-    y_s = surface.height_m
+    return find_surface(grid, vol, rows.size, sc.domain.length_x_m, sc.depth_m, sc.particles.diameter_m)
 
-    ns_b = np.bincount(blk, minlength=nblocks).astype(float)
-    nc_b = np.bincount(blk, weights=has_c[rows].astype(float), minlength=nblocks)
-    q_b = np.bincount(blk, weights=Q[rows], minlength=nblocks)
 
+def _binnings(grid: BaseGrid, opts: Options, binnings: Optional[Sequence[int]], fine_top_m: Optional[float]):
+    """The equal binnings asked for (default: the options'), then the fine one up to ``fine_top_m`` if given."""
     eq = sorted(set(binnings if binnings is not None else opts.equal_bins))
-    bins_list = [equal_binning(grid, n) for n in eq]
-    if fine:
-        bins_list.append(fine_binning(grid, y_s + opts.fine_above_diameters * d))
-    acc = {b.name: _BlockSums(b, nblocks) for b in bins_list}
-    fine_b = acc["fine"].b if fine else None
-    nlev = fine_b.stop[-1] + 1 if fine else 0
-    lev_f = np.zeros((nblocks, nlev))
-    lev_c = np.zeros((nblocks, nlev))
+    out = [equal_binning(grid, n) for n in eq]
+    if fine_top_m is not None:
+        out.append(fine_binning(grid, fine_top_m))
+    return out
 
+
+def _by_block(ds, rows: np.ndarray, block: np.ndarray, sel: Optional[np.ndarray] = None):
+    """The stored rows ``sel`` (default: all ``rows``) of ``ds`` a chunk at a time, with the block of each row.
+
+    ``block[i]`` is the block of ``rows[i]``; reading by chunks keeps memory at one chunk of rows.
+    """
+    for idx, vals in iter_rows(ds, rows if sel is None else sel):
+        yield block[np.searchsorted(rows, idx)], vals
+
+
+def _sum_moments(s, rows: np.ndarray, blk: np.ndarray, acc: dict) -> None:
+    """Add every particle moment of the window's rows to the block sums of each binning."""
     for k, name in enumerate(MOMENTS):
-        for idx, vals in iter_rows(s["moments"][name], rows):
-            bi = blk[np.searchsorted(rows, idx)]
+        for bi, vals in _by_block(s["moments"][name], rows, blk):
             for a in acc.values():
                 np.add.at(a.mom[:, :, k], bi, a.b.aggregate(vals, axis=1))
-    crow = rows[has_c[rows]]
-    if crow.size:
-        for idx, vals in iter_rows(s["contact_mid"], crow):
-            bi = blk[np.searchsorted(rows, idx)]
-            for a in acc.values():
-                np.add.at(a.mid, bi, a.b.aggregate(vals, axis=1))
-        for ds, target in (("coll_force", "coll_f"), ("coll_count", "coll_c")):
-            for idx, vals in iter_rows(s[ds], crow):
-                bi = blk[np.searchsorted(rows, idx)]
-                for a in acc.values():
-                    np.add.at(getattr(a, target), bi, _level_average(a.b, vals))
-                if fine:
-                    np.add.at(lev_f if target == "coll_f" else lev_c, bi, vals[:, :nlev])
 
-    gas = None
-    if "gas" in h5:
-        g = h5["gas"]
-        gt = g["time_s"][:]
-        gsel = np.nonzero((gt >= t0 - eps) & (gt <= t1 + eps))[0]
-        if gsel.size:
-            gb = blocks.block_of(gt[gsel])
-            block_sums = {}
-            for ds in ("tau_faces", "u_rows"):  # a chunk of gas rows at a time, summed per block
-                acc_g = np.zeros((nblocks, g[ds].shape[1]))
-                for idx, vals in iter_rows(g[ds], gsel):
-                    np.add.at(acc_g, gb[np.searchsorted(gsel, idx)], vals)
-                block_sums[ds] = acc_g
-            gas = {
-                "y_faces": g["y_faces"][:],
-                "y_centres": g["y_centres"][:],
-                "tau_b": block_sums["tau_faces"],
-                "u_b": block_sums["u_rows"],
-                "n_b": np.bincount(gb, minlength=nblocks).astype(float),
-                "times": gsel.size,
-                "viscosity_source": str(g.attrs.get("viscosity_source", "")),
-                "alpha_source": str(g.attrs.get("alpha_source", "")),
-            }
-    return Accumulated(blocks, nblocks, tau, dt, surface, ns_b, nc_b, q_b, acc, lev_f, lev_c, nlev, gas)
+
+def _sum_contacts(s, rows: np.ndarray, has_c: np.ndarray, blk: np.ndarray, acc: dict,
+                  levels: Optional[dict]) -> None:
+    """Add the contact counts and collision sums of the window's rows that have contacts to each binning.
+
+    The collision sums are given at the base edges: each binning takes their mean over its bins'
+    heights; ``levels`` (``coll_f``/``coll_c`` -> per-block arrays, None without the fine binning)
+    also receives them level by level, up to the top of the fine binning.
+    """
+    crow = rows[has_c[rows]]
+    if not crow.size:
+        return
+    for bi, vals in _by_block(s["contact_mid"], rows, blk, crow):
+        for a in acc.values():
+            np.add.at(a.mid, bi, a.b.aggregate(vals, axis=1))
+    for ds, target in (("coll_force", "coll_f"), ("coll_count", "coll_c")):
+        for bi, vals in _by_block(s[ds], rows, blk, crow):
+            for a in acc.values():
+                np.add.at(getattr(a, target), bi, _level_average(a.b, vals))
+            if levels is not None:
+                lev = levels[target]
+                np.add.at(lev, bi, vals[:, :lev.shape[1]])
+
+
+def _sum_gas(h5, win: WindowChoice, blocks) -> Optional[dict]:
+    """The gas rows inside the window summed per block (air stress at the faces, wind at the centres).
+
+    None when the store has no gas or no gas time falls inside the window.
+    """
+    if "gas" not in h5:
+        return None
+    g = h5["gas"]
+    gt = g["time_s"][:]
+    gsel = np.nonzero((gt >= win.t0 - win.eps) & (gt <= win.t1 + win.eps))[0]
+    if not gsel.size:
+        return None
+    gb = blocks.block_of(gt[gsel])
+    block_sums = {}
+    for ds in ("tau_faces", "u_rows"):
+        acc_g = np.zeros((blocks.count, g[ds].shape[1]))
+        for bi, vals in _by_block(g[ds], gsel, gb):
+            np.add.at(acc_g, bi, vals)
+        block_sums[ds] = acc_g
+    return {
+        "y_faces": g["y_faces"][:],
+        "y_centres": g["y_centres"][:],
+        "tau_b": block_sums["tau_faces"],
+        "u_b": block_sums["u_rows"],
+        "n_b": np.bincount(gb, minlength=blocks.count).astype(float),
+        "times": gsel.size,
+        "viscosity_source": str(g.attrs.get("viscosity_source", "")),
+        "alpha_source": str(g.attrs.get("alpha_source", "")),
+    }
+
+
+@dataclass(frozen=True)
+class _Weights:
+    """Block weights: ``point`` takes every block once; ``replicates`` are the bootstrap's re-weightings."""
+
+    point: np.ndarray
+    replicates: np.ndarray
+    chunk: int
+
+    def chunks(self):
+        """The replicate weights ``chunk`` rows at a time, so memory is set by the chunk, not the replicates."""
+        for c in range(0, self.replicates.shape[0], self.chunk):
+            yield self.replicates[c:c + self.chunk]
+
+
+def _weights(nblocks: int, opts: Options) -> _Weights:
+    """The point weights and the seeded bootstrap replicates of ``nblocks`` blocks.
+
+    A single block leaves nothing to resample: NaN weights make every band NaN (reported, not hidden).
+    """
+    reps = replicate_weights(nblocks, opts.replicates, opts.seed) if nblocks > 1 else np.full((1, nblocks), np.nan)
+    return _Weights(np.ones((1, nblocks)), reps, opts.chunk_replicates)
 
 
 def assemble(run: RunData, grid: BaseGrid, series: StoreSeries, win: WindowChoice, sums: Accumulated, opts: Options,
              fine: bool) -> Analysis:
     """Point estimates from all blocks and bootstrap bands from re-weighted blocks, as one result."""
-    sc = run.scene
-    d = sc.particles.diameter_m
-    area = run.area_m2
-    depth = sc.depth_m
-    lx = sc.domain.length_x_m
-    t, Q, ycm, has_c = series.t, series.Q, series.ycm, series.has_c
-    rows, t0, t1, window_source = win.rows, win.t0, win.t1, win.source
-    st_q, st_y, t_ss, reached = win.steady_q, win.steady_y, win.t_ss, win.reached
-    blocks, nblocks, tau, dt, surface = sums.blocks, sums.nblocks, sums.tau, sums.dt, sums.surface
-    y_s = surface.height_m
-    ns_b, nc_b, q_b, acc, gas = sums.ns_b, sums.nc_b, sums.q_b, sums.acc, sums.gas
-    lev_f, lev_c, nlev = sums.lev_f, sums.lev_c, sums.nlev
-
-    # a single block leaves nothing to resample: NaN weights make every band NaN (reported, not hidden)
-    weights = replicate_weights(nblocks, opts.replicates, opts.seed) if nblocks > 1 else np.full((1, nblocks), np.nan)
-    point_w = np.ones((1, nblocks))
-    imposed = sc.gas.shear_stress_pa if sc.gas is not None else None
-
-    def gas_mean(w):
-        if gas is None:
-            return None, None
-        with np.errstate(invalid="ignore", divide="ignore"):
-            n = _weighted(w, gas["n_b"])[:, None]
-            return _weighted(w, gas["tau_b"]) / n, _weighted(w, gas["u_b"]) / n
-
-    def binning_stats(a: _BlockSums, w):
-        S = _weighted(w, a.mom)
-        air_c = None
-        tau_g, _ = gas_mean(w)
-        if tau_g is not None:
-            air_c = _interp_rows(a.b.centre_m, gas["y_faces"], tau_g)
-        return _profile_stats(S, _weighted(w, ns_b), _weighted(w, nc_b), _weighted(w, a.mid),
-                              _weighted(w, a.coll_f), _weighted(w, a.coll_c), air_c,
-                              lx * a.b.width_m * depth, area)
-
-    def chunks():
-        for c in range(0, weights.shape[0], opts.chunk_replicates):
-            yield weights[c:c + opts.chunk_replicates]
-
-    window_rec = Window(t0_s=t0, t1_s=t1, source=window_source, snapshots=int(rows.size),
-                        contact_snapshots=int(has_c[rows].sum()), gas_times=int(gas["times"]) if gas else 0)
-    steady = Steady(time_s=t_ss, reached=bool(reached), Q=SteadySignal.from_dict(st_q.as_dict()),
-                    y_cm=SteadySignal.from_dict(st_y.as_dict()), method=st_q.as_dict()["method"])
-    boot = Bootstrap(length_snapshots=blocks.length, count=nblocks, correlation_time_s=tau, snapshot_interval_s=dt,
-                     replicates=int(weights.shape[0]) if nblocks > 1 else 0, warning=blocks.warning,
-                     method="non-overlapping block bootstrap over time")
-    q_rep = _weighted(weights, q_b) / _weighted(weights, ns_b)
-    q_mean = _scalar_band(float(Q[rows].mean()), q_rep, "kg/(m s)")
-
-    main = f"bins{opts.bins}"
-    fit_out = None
+    w = _weights(sums.nblocks, opts)
+    imposed = run.scene.gas.shear_stress_pa if run.scene.gas is not None else None
+    window_rec = _window_record(series, win, sums)
+    steady = _steady_record(win)
+    boot = _bootstrap_record(sums, w)
+    q_mean = _scalar_band(float(series.Q[win.rows].mean()),
+                          _weighted(w.replicates, sums.q_b) / _weighted(w.replicates, sums.ns_b), "kg/(m s)")
     binning_recs: dict[str, BinningResult] = {}
-    for name, a in acc.items():
-        point = binning_stats(a, point_w)
-        reps: dict[str, list] = {k: [] for k in point}
-        fits = []
-        for w in chunks():
-            st = binning_stats(a, w)
-            for k, v in st.items():
-                reps[k].append(v)
-        height_m, height_lower_m = a.b.centre_m - y_s, a.b.lower_m - y_s
-        profiles = {}
-        for k, v in point.items():
-            r = np.concatenate(reps[k], axis=0)
-            profiles[k] = Band(v[0], UNITS[k], **bands(r))
-            reps[k] = r
-        # exponential fit of q on the main binning
-        if name == main:
-            mask = fit_mask(height_lower_m, point["samples"][0], opts.min_fit_samples)
-            f0 = fit_exponential(height_m, point["q"][0], point["samples"][0], mask)
-            for r in range(reps["q"].shape[0]):
-                fr = fit_exponential(height_m, reps["q"][r], reps["samples"][r], mask)
-                fits.append((fr.q0, fr.lam_m))
-            fits = np.asarray(fits) if fits else np.full((1, 2), np.nan)
-            fit_out = dict(
-                binning=name,
-                q0=_scalar_band(f0.q0, fits[:, 0], "kg/(m2 s)"),
-                lambda_m=_scalar_band(f0.lam_m, fits[:, 1], "m"),
-                bins_used=f0.bins_used, h_min_m=f0.h_min_m, h_max_m=f0.h_max_m,
-                replicates_failed=int(np.sum(~np.isfinite(fits[:, 1]))),
-                method="weighted least squares of ln q on h over bins with lower edge above the surface,"
-                       f" >= {opts.min_fit_samples} samples and q > 0 (weights: sample counts)",
-                ok=bool(f0.ok),
-                min_samples=int(opts.min_fit_samples),
-            )
-        # stress balance
-        balance = None
-        if imposed is not None and "total_stress" in point:
-            ranges = bal.balance_ranges(a.b.centre_m, height_m, d)
-            bsum = {}
-            for rname, mask in ranges.items():
-                mx0, rms0 = bal.residual_summary(point["total_stress"], imposed, mask)
-                mx, rms = bal.residual_summary(reps["total_stress"], imposed, mask)
-                bsum[rname] = BalanceRange(_scalar_band(float(mx0[0]), mx), _scalar_band(float(rms0[0]), rms),
-                                           int(np.sum(mask)))
-            balance = frozen_mapping(bsum)
-            profiles["residual"] = Band(point["total_stress"][0] - imposed, "Pa", **bands(reps["total_stress"] - imposed))
-        binning_recs[name] = BinningResult(
-            label=a.b.label, lower_m=a.b.lower_m, upper_m=a.b.upper_m, centre_m=a.b.centre_m,
-            height_m=height_m, height_lower_m=height_lower_m, bin_volume_m3=lx * a.b.width_m * depth,
-            profiles=Profiles(**profiles), balance=balance)
+    fit_out = None
+    for name, a in sums.acc.items():
+        binning_recs[name], fit = _binning(run, sums, name, a, w, imposed, opts)
+        if fit is not None:
+            fit_out = fit
+    return Analysis(window=window_rec, steady=steady, blocks=boot, surface=sums.surface,
+                    series=Series(time_s=series.t, Q=series.Q, y_cm=series.ycm), binnings=binning_recs, Q_mean=q_mean,
+                    levels=_levels(grid, sums, w, run.area_m2) if fine else None,
+                    gas=_gas_stats(run, sums, w, imposed), fit=_fit_record(fit_out, q_mean))
 
-    levels_rec = None
-    if fine:
-        with np.errstate(invalid="ignore", divide="ignore"):
-            ncp = nc_b.sum()
-            lev_point = lev_f.sum(axis=0) / (ncp * area) if ncp > 0 else np.full(nlev, np.nan)
-            lev_reps = []
-            for w in chunks():
-                lev_reps.append(_weighted(w, lev_f) / (_weighted(w, nc_b)[:, None] * area))
-        levels = np.arange(nlev) * grid.width_m
-        levels_rec = Levels(y_m=levels, height_m=levels - y_s, samples=lev_c.sum(axis=0),
-                            collision_stress=Band(lev_point, "Pa", **bands(np.concatenate(lev_reps, axis=0))))
 
-    if gas is not None:
-        tau_p, u_p = gas_mean(point_w)
-        tau_r = np.concatenate([gas_mean(w)[0] for w in chunks()], axis=0)
-        u_r = np.concatenate([gas_mean(w)[1] for w in chunks()], axis=0)
-        gas_rec = Gas(
-            present=True, times=int(gas["times"]),
-            viscosity_source=gas["viscosity_source"], alpha_source=gas["alpha_source"],
-            y_faces_m=gas["y_faces"], height_faces_m=gas["y_faces"] - y_s,
-            y_centres_m=gas["y_centres"], height_centres_m=gas["y_centres"] - y_s,
-            air_stress=Band(tau_p[0], "Pa", **bands(tau_r)),
-            u_mean=Band(u_p[0], "m/s", **bands(u_r)),
-            imposed_pa=imposed,
-            log_law=_log_law(sc, gas["y_centres"], u_p[0], u_r, y_s),
-        )
-    else:
+def _window_record(series: StoreSeries, win: WindowChoice, sums: Accumulated) -> Window:
+    """The window and how many particle, contact and gas snapshots it averages."""
+    return Window(t0_s=win.t0, t1_s=win.t1, source=win.source, snapshots=int(win.rows.size),
+                  contact_snapshots=int(series.has_c[win.rows].sum()),
+                  gas_times=int(sums.gas["times"]) if sums.gas else 0)
+
+
+def _steady_record(win: WindowChoice) -> Steady:
+    """The steady-state detection of Q and of the mean height behind the window."""
+    st_q, st_y = win.steady_q, win.steady_y
+    return Steady(time_s=win.t_ss, reached=bool(win.reached), Q=SteadySignal.from_dict(st_q.as_dict()),
+                  y_cm=SteadySignal.from_dict(st_y.as_dict()), method=st_q.as_dict()["method"])
+
+
+def _bootstrap_record(sums: Accumulated, w: _Weights) -> Bootstrap:
+    """The blocks and replicates of the bootstrap (no replicates when there is a single block)."""
+    blocks = sums.blocks
+    return Bootstrap(length_snapshots=blocks.length, count=sums.nblocks, correlation_time_s=sums.tau,
+                     snapshot_interval_s=sums.dt, replicates=int(w.replicates.shape[0]) if sums.nblocks > 1 else 0,
+                     warning=blocks.warning, method="non-overlapping block bootstrap over time")
+
+
+def _gas_mean(gas: Optional[dict], w: np.ndarray):
+    """Block-weighted mean air stress (faces) and wind (centres) per weight row; (None, None) without gas."""
+    if gas is None:
+        return None, None
+    with np.errstate(invalid="ignore", divide="ignore"):
+        n = _weighted(w, gas["n_b"])[:, None]
+        return _weighted(w, gas["tau_b"]) / n, _weighted(w, gas["u_b"]) / n
+
+
+def _bin_volume(run: RunData, b: Binning) -> np.ndarray:
+    """The volume of each bin of a binning: box length x bin width x depth."""
+    sc = run.scene
+    return sc.domain.length_x_m * b.width_m * sc.depth_m
+
+
+def _binning_stats(run: RunData, sums: Accumulated, a: _BlockSums, w: np.ndarray) -> dict:
+    """Every profile of one binning under block weights ``w``, with the air stress at its bin centres."""
+    S = _weighted(w, a.mom)
+    air_c = None
+    tau_g, _ = _gas_mean(sums.gas, w)
+    if tau_g is not None:
+        air_c = _interp_rows(a.b.centre_m, sums.gas["y_faces"], tau_g)
+    return _profile_stats(S, _weighted(w, sums.ns_b), _weighted(w, sums.nc_b), _weighted(w, a.mid),
+                          _weighted(w, a.coll_f), _weighted(w, a.coll_c), air_c, _bin_volume(run, a.b), run.area_m2)
+
+
+def _binning_replicates(run: RunData, sums: Accumulated, a: _BlockSums, w: _Weights) -> tuple[dict, dict]:
+    """The point profiles of one binning (leading axis of 1) and their replicates (leading axis R)."""
+    point = _binning_stats(run, sums, a, w.point)
+    reps: dict[str, list] = {k: [] for k in point}
+    for c in w.chunks():
+        for k, v in _binning_stats(run, sums, a, c).items():
+            reps[k].append(v)
+    return point, {k: np.concatenate(v, axis=0) for k, v in reps.items()}
+
+
+def _binning(run: RunData, sums: Accumulated, name: str, a: _BlockSums, w: _Weights, imposed: Optional[float],
+             opts: Options) -> tuple[BinningResult, Optional[dict]]:
+    """One binning's profiles with bands and stress balance, and the transport fit if it is the main binning.
+
+    Returns the record and the fit's fields (None off the main binning ``bins<opts.bins>``).
+    """
+    point, reps = _binning_replicates(run, sums, a, w)
+    y_s = sums.surface.height_m
+    height_m, height_lower_m = a.b.centre_m - y_s, a.b.lower_m - y_s
+    profiles = {k: Band(v[0], UNITS[k], **bands(reps[k])) for k, v in point.items()}
+    fit = _transport_fit(name, height_m, height_lower_m, point, reps, opts) if name == f"bins{opts.bins}" else None
+    balance = None
+    if imposed is not None and "total_stress" in point:
+        balance = _stress_balance(a.b, height_m, point, reps, imposed, run.scene.particles.diameter_m)
+        profiles["residual"] = Band(point["total_stress"][0] - imposed, "Pa", **bands(reps["total_stress"] - imposed))
+    record = BinningResult(
+        label=a.b.label, lower_m=a.b.lower_m, upper_m=a.b.upper_m, centre_m=a.b.centre_m,
+        height_m=height_m, height_lower_m=height_lower_m, bin_volume_m3=_bin_volume(run, a.b),
+        profiles=Profiles(**profiles), balance=balance)
+    return record, fit
+
+
+def _transport_fit(name: str, height_m: np.ndarray, height_lower_m: np.ndarray, point: dict, reps: dict,
+                   opts: Options) -> dict:
+    """The exponential fit of the flux profile q(h), on the point estimate and on every replicate.
+
+    The bins used are chosen once, on the point estimate, so every replicate fits the same bins.
+    """
+    mask = fit_mask(height_lower_m, point["samples"][0], opts.min_fit_samples)
+    f0 = fit_exponential(height_m, point["q"][0], point["samples"][0], mask)
+    fits = []
+    for r in range(reps["q"].shape[0]):
+        fr = fit_exponential(height_m, reps["q"][r], reps["samples"][r], mask)
+        fits.append((fr.q0, fr.lam_m))
+    fits = np.asarray(fits) if fits else np.full((1, 2), np.nan)
+    return dict(
+        binning=name,
+        q0=_scalar_band(f0.q0, fits[:, 0], "kg/(m2 s)"),
+        lambda_m=_scalar_band(f0.lam_m, fits[:, 1], "m"),
+        bins_used=f0.bins_used, h_min_m=f0.h_min_m, h_max_m=f0.h_max_m,
+        replicates_failed=int(np.sum(~np.isfinite(fits[:, 1]))),
+        method="weighted least squares of ln q on h over bins with lower edge above the surface,"
+               f" >= {opts.min_fit_samples} samples and q > 0 (weights: sample counts)",
+        ok=bool(f0.ok),
+        min_samples=int(opts.min_fit_samples),
+    )
+
+
+def _stress_balance(b: Binning, height_m: np.ndarray, point: dict, reps: dict, imposed: float, d: float):
+    """Largest and rms residual of total stress against the imposed stress over each height range, with bands."""
+    out = {}
+    for rname, mask in bal.balance_ranges(b.centre_m, height_m, d).items():
+        mx0, rms0 = bal.residual_summary(point["total_stress"], imposed, mask)
+        mx, rms = bal.residual_summary(reps["total_stress"], imposed, mask)
+        out[rname] = BalanceRange(_scalar_band(float(mx0[0]), mx), _scalar_band(float(rms0[0]), rms), int(np.sum(mask)))
+    return frozen_mapping(out)
+
+
+def _levels(grid: BaseGrid, sums: Accumulated, w: _Weights, area: float) -> Levels:
+    """Collision stress at every base level up to the top of the fine binning (no bin averaging), with bands."""
+    y_s = sums.surface.height_m
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ncp = sums.nc_b.sum()
+        lev_point = sums.lev_f.sum(axis=0) / (ncp * area) if ncp > 0 else np.full(sums.nlev, np.nan)
+        lev_reps = [_weighted(c, sums.lev_f) / (_weighted(c, sums.nc_b)[:, None] * area) for c in w.chunks()]
+    levels = np.arange(sums.nlev) * grid.width_m
+    return Levels(y_m=levels, height_m=levels - y_s, samples=sums.lev_c.sum(axis=0),
+                  collision_stress=Band(lev_point, "Pa", **bands(np.concatenate(lev_reps, axis=0))))
+
+
+def _gas_stats(run: RunData, sums: Accumulated, w: _Weights, imposed: Optional[float]) -> GasStats:
+    """The window-mean air stress and wind with bands and the wind's log-law fit; or why there is no gas."""
+    gas = sums.gas
+    if gas is None:
         reason = run.gas_reason or "no gas time directory inside the window"
-        gas_rec = Gas(present=False, reason=reason, imposed_pa=imposed)
-    fit_rec = None
-    if fit_out is not None:
-        if not (q_mean.p2_5 > 0):
-            fit_out["note"] = ("mean Q is not positive beyond its 95 % band: there is no significant transport,"
-                               " the fit describes noise")
-        fit_rec = TransportFit(**fit_out)
-    return Analysis(window=window_rec, steady=steady, blocks=boot, surface=surface,
-                    series=Series(time_s=t, Q=Q, y_cm=ycm), binnings=binning_recs, Q_mean=q_mean,
-                    levels=levels_rec, gas=gas_rec, fit=fit_rec)
+        return GasStats(present=False, reason=reason, imposed_pa=imposed)
+    y_s = sums.surface.height_m
+    tau_p, u_p = _gas_mean(gas, w.point)
+    tau_r = np.concatenate([_gas_mean(gas, c)[0] for c in w.chunks()], axis=0)
+    u_r = np.concatenate([_gas_mean(gas, c)[1] for c in w.chunks()], axis=0)
+    return GasStats(
+        present=True, times=int(gas["times"]),
+        viscosity_source=gas["viscosity_source"], alpha_source=gas["alpha_source"],
+        y_faces_m=gas["y_faces"], height_faces_m=gas["y_faces"] - y_s,
+        y_centres_m=gas["y_centres"], height_centres_m=gas["y_centres"] - y_s,
+        air_stress=Band(tau_p[0], "Pa", **bands(tau_r)),
+        u_mean=Band(u_p[0], "m/s", **bands(u_r)),
+        imposed_pa=imposed,
+        log_law=_log_law(run.scene, gas["y_centres"], u_p[0], u_r, y_s),
+    )
+
+
+def _fit_record(fit_out: Optional[dict], q_mean: Band) -> Optional[TransportFit]:
+    """The transport fit, with a note when the mean transport rate is not significantly positive."""
+    if fit_out is None:
+        return None
+    if not (q_mean.p2_5 > 0):
+        fit_out = {**fit_out, "note": "mean Q is not positive beyond its 95 % band: there is no significant"
+                                      " transport, the fit describes noise"}
+    return TransportFit(**fit_out)
 
 
 def log_law_kappa_for(turbulence: str) -> tuple[float, str]:

@@ -1,9 +1,9 @@
 """Frozen records that serialise to nested dicts: the form results take in the HDF5 store.
 
 A record is a frozen dataclass whose fields are numbers, strings, arrays, other
-records or mappings of records. :meth:`Record.to_dict` writes its fields in
+records or mappings of records. :meth:`Serialisable.to_dict` writes its fields in
 declaration order (a field made with :func:`optional` is left out while it is
-None); :meth:`Record.from_dict` reads such a dict back, giving a field the dict
+None); :meth:`Serialisable.from_dict` reads such a dict back, giving a field the dict
 lacks (a store written by an older version) its default, or None.
 """
 
@@ -13,7 +13,7 @@ import dataclasses
 from types import MappingProxyType
 from typing import Any, Mapping, Optional, TypeVar
 
-R = TypeVar("R", bound="Record")
+R = TypeVar("R", bound="Serialisable")
 
 
 def part(kind: type, *, each: bool = False, omit_none: bool = False, **kw) -> Any:
@@ -31,7 +31,7 @@ def frozen_mapping(items: Mapping[str, Any]) -> Mapping[str, Any]:
     return MappingProxyType(dict(items))
 
 
-class Record:
+class Serialisable:
     """Mixin of a frozen dataclass: the nested-dict form, both ways."""
 
     def to_dict(self) -> dict:
@@ -55,7 +55,7 @@ class Record:
 
 
 def _plain(v: Any) -> Any:
-    if isinstance(v, Record):
+    if isinstance(v, Serialisable):
         return v.to_dict()
     if isinstance(v, Mapping):
         return {k: _plain(x) for k, x in v.items()}

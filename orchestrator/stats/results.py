@@ -14,14 +14,14 @@ from typing import Callable, Iterator, Mapping, Optional, Union
 
 import numpy as np
 
-from .record import Record, frozen_mapping, optional, part
+from .record import Serialisable, frozen_mapping, optional, part
 from .surface import Surface
 
 Number = Union[float, np.ndarray]
 
 
 @dataclass(frozen=True)
-class Band(Record):
+class Band(Serialisable):
     """A point estimate with its block-bootstrap percentiles: one number, or one per bin, level or face."""
 
     value: Number
@@ -59,7 +59,7 @@ def _gas_unit(u: str) -> dataclasses.Field:
 
 
 @dataclass(frozen=True)
-class Profiles(Record):
+class Profiles(Serialisable):
     """Every profile of one binning, one entry per bin. The air-stress profiles need gas in the window."""
 
     samples: Band = _unit("1")
@@ -111,7 +111,7 @@ UNITS = {f.name: f.metadata["unit"] for f in dataclasses.fields(Profiles)}
 
 
 @dataclass(frozen=True)
-class BalanceRange(Record):
+class BalanceRange(Serialisable):
     """The stress-balance residual over one range of bins."""
 
     max_abs_pa: Band = part(Band)
@@ -123,7 +123,7 @@ class BalanceRange(Record):
 
 
 @dataclass(frozen=True, kw_only=True)
-class BinningResult(Record):
+class BinningResult(Serialisable):
     """One binning of the height (equal bins, or the fine grid near the bed) and its profiles."""
 
     label: str
@@ -142,7 +142,7 @@ class BinningResult(Record):
 
 
 @dataclass(frozen=True, kw_only=True)
-class Window(Record):
+class Window(Serialisable):
     """The time window the statistics average over."""
 
     t0_s: float
@@ -157,7 +157,7 @@ class Window(Record):
 
 
 @dataclass(frozen=True, kw_only=True)
-class SteadySignal(Record):
+class SteadySignal(Serialisable):
     """The steady-state detection on one series (orchestrator.stats.steady.SteadyState.as_dict)."""
 
     signal: str
@@ -180,7 +180,7 @@ class SteadySignal(Record):
 
 
 @dataclass(frozen=True, kw_only=True)
-class Steady(Record):
+class Steady(Serialisable):
     """Steady state of the run: the later of the steady starts of Q(t) and of the centre-of-mass height."""
 
     time_s: float
@@ -192,7 +192,7 @@ class Steady(Record):
 
 
 @dataclass(frozen=True, kw_only=True)
-class Bootstrap(Record):
+class Bootstrap(Serialisable):
     """The block bootstrap over time behind every band."""
 
     length_snapshots: int
@@ -209,7 +209,7 @@ class Bootstrap(Record):
 
 
 @dataclass(frozen=True, kw_only=True)
-class Series(Record):
+class Series(Serialisable):
     """The per-snapshot series of the whole run."""
 
     time_s: np.ndarray
@@ -220,7 +220,7 @@ class Series(Record):
 
 
 @dataclass(frozen=True, kw_only=True)
-class Levels(Record):
+class Levels(Serialisable):
     """The generalized collision stress at every base level of the fine grid."""
 
     y_m: np.ndarray
@@ -232,7 +232,7 @@ class Levels(Record):
 
 
 @dataclass(frozen=True, kw_only=True)
-class LogLaw(Record):
+class LogLaw(Serialisable):
     """The window-mean wind above the bed fitted as U = (u*/kappa) ln((y - y0)/z0)."""
 
     u_star_m_s: Band = part(Band)
@@ -256,7 +256,7 @@ class LogLaw(Record):
 
 
 @dataclass(frozen=True, kw_only=True)
-class Gas(Record):
+class GasStats(Serialisable):
     """The gas over the window; without gas only ``present``, ``reason`` and ``imposed_pa``."""
 
     present: bool
@@ -279,7 +279,7 @@ class Gas(Record):
 
 
 @dataclass(frozen=True, kw_only=True)
-class TransportFit(Record):
+class TransportFit(Serialisable):
     """q(h) = q0 exp(-h / lambda) fitted over the bins above the surface (main binning)."""
 
     binning: str
@@ -300,7 +300,7 @@ class TransportFit(Record):
 
 
 @dataclass(frozen=True, kw_only=True)
-class Analysis(Record):
+class Analysis(Serialisable):
     """The statistics of one window of a run."""
 
     window: Window = part(Window)
@@ -314,7 +314,7 @@ class Analysis(Record):
     """window mean of Q(t), kg/(m s)"""
     levels: Optional[Levels] = optional(Levels)
     """with the fine grid only"""
-    gas: Gas = part(Gas)
+    gas: GasStats = part(GasStats)
     fit: Optional[TransportFit] = optional(TransportFit)
     """on the main binning, when the analysis has it"""
     main_binning: Optional[str] = optional()

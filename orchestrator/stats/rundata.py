@@ -16,7 +16,7 @@ from ..output.contacts import contact_files
 from ..output.particles import particle_files
 from ..rundir.layout import RunDir
 from ..scene import Scene, scene_from_dict
-from ..gas.foamio import time_dirs
+from ..gas.foam_case import FoamCase
 
 
 @dataclass(frozen=True)
@@ -78,5 +78,4 @@ def load_run(run_dir: Path) -> RunData:
 
 def gas_time_dirs(case_dir: Path) -> list[tuple[float, Path]]:
     """(time, directory) of the case's time directories that hold a U field, by time."""
-    case_dir = Path(case_dir)
-    return [(t, p) for t, p in time_dirs(case_dir) if (p / "U").is_file()] if case_dir.is_dir() else []
+    return FoamCase(Path(case_dir)).times(with_field="U")

@@ -22,11 +22,11 @@ import numpy as np
 
 from .bed import bulk_solid_fraction
 from .grid import BaseGrid
-from .record import Record
+from .record import Serialisable
 
 
 @dataclass(frozen=True)
-class Surface(Record):
+class Surface(Serialisable):
     """The bed surface of a window and the packing profile it was found from."""
 
     height_m: float

@@ -29,7 +29,7 @@ from .plan import Point, plan
 from .plot import PLOT_FILE, plot_pareto
 from .runner import RUN_DIR, PointRun, finished_points, run_points
 from .spec import Study, load_study
-from .table import AT_REST, Row, build_rows, describe, recommendations, table_lines, write_csv
+from .table import AT_REST, StudyRow, build_rows, describe, recommendations, table_lines, write_csv
 
 CSV_FILE = "study.csv"
 JSON_FILE = "study.json"
@@ -153,7 +153,7 @@ def _num(x: float) -> Optional[float]:
     return x if isinstance(x, (int, float)) and math.isfinite(x) else None
 
 
-def _write_json(study: Study, rows: list[Row], path: Path) -> None:
+def _write_json(study: Study, rows: list[StudyRow], path: Path) -> None:
     data = {
         "study": study.name,
         "study_file": str(study.path),
@@ -174,7 +174,7 @@ def _write_json(study: Study, rows: list[Row], path: Path) -> None:
     path.write_text(json.dumps(data, indent=1) + "\n")
 
 
-def _write_markdown(study: Study, rows: list[Row], advice: list[str], path: Path) -> None:
+def _write_markdown(study: Study, rows: list[StudyRow], advice: list[str], path: Path) -> None:
     t0, t1 = study.window_s
     sc = study.reference
     text = [f"# Study {study.name}", "",

@@ -15,13 +15,13 @@ from matplotlib.ticker import FormatStrFormatter, NullFormatter  # noqa: E402
 
 from .metrics import QOIS  # noqa: E402
 from .pareto import pareto_front  # noqa: E402
-from .table import Row  # noqa: E402
+from .table import StudyRow  # noqa: E402
 
 PLOT_FILE = "pareto.png"
 LOG_SPAN = 8.0  # wall times spanning more than this factor get a log axis
 
 
-def plot_pareto(rows: list[Row], path: Path, title: str = "") -> Path:
+def plot_pareto(rows: list[StudyRow], path: Path, title: str = "") -> Path:
     """One panel per QoI: |relative error| (%) with its one-sigma bar against wall time."""
     keys = list(QOIS)
     ncol = 3

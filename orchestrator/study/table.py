@@ -34,7 +34,7 @@ class Error:
 
 
 @dataclass
-class Row:
+class StudyRow:
     point: Point
     status: str
     wall_s: float
@@ -57,7 +57,7 @@ def error_of(point: Estimate, ref: Estimate) -> Error:
 
 
 def build_rows(points: list[Point], runs: dict[str, PointRun], metrics: dict[str, dict[str, Estimate]],
-               notes: dict[str, str], rested: frozenset[str] | set[str] = frozenset()) -> list[Row]:
+               notes: dict[str, str], rested: frozenset[str] | set[str] = frozenset()) -> list[StudyRow]:
     ref_point = points[0]
     ref_run = runs.get(ref_point.id)
     duration = ref_point.scene.time.duration_s
@@ -76,7 +76,7 @@ def build_rows(points: list[Point], runs: dict[str, PointRun], metrics: dict[str
             cpu = ref_run.cpu_s * scale if ref_run else math.nan
             est = True
         q = metrics.get(p.id) or {k: missing(notes.get(p.id, status)) for k in QOIS}
-        rows.append(Row(p, status, wall, cpu, est, q, note=notes.get(p.id, "")))
+        rows.append(StudyRow(p, status, wall, cpu, est, q, note=notes.get(p.id, "")))
     ref = rows[0]
     for row in rows:
         row.error = {k: error_of(row.qoi[k], ref.qoi[k]) for k in QOIS}
@@ -119,7 +119,7 @@ SHORT = {"Q_kg_m_s": "Q", "lambda_m": "lambda", "u_near_bed_m_s": "u_bed", "coll
          "air_stress_bed_pa": "tau_air bed"}
 
 
-def table_lines(rows: list[Row]) -> list[str]:
+def table_lines(rows: list[StudyRow]) -> list[str]:
     """The printed table: relative error in % (± combined 1 sigma), wall time and speed-up."""
     wide = max([34] + [len(r.point.label) for r in rows])
     head = f"{'setting':{wide}s} {'status':11s} {'wall s':>8s} {'speed-up':>8s}  " + " ".join(
@@ -147,7 +147,7 @@ def table_lines(rows: list[Row]) -> list[str]:
 NOISE_SIGMAS = 2.0
 
 
-def within_noise(row: Row) -> bool:
+def within_noise(row: StudyRow) -> bool:
     """Every QoI the reference has is within NOISE_SIGMAS combined sigma of it (and finite)."""
     finite = [k for k in QOIS if math.isfinite(row.error[k].value)]
     if not finite or any(not math.isfinite(row.qoi[k].value) for k in QOIS if k in finite):
@@ -155,7 +155,7 @@ def within_noise(row: Row) -> bool:
     return all(abs(row.error[k].value) <= NOISE_SIGMAS * row.error[k].sigma for k in finite)
 
 
-def recommendations(rows: list[Row]) -> list[str]:
+def recommendations(rows: list[StudyRow]) -> list[str]:
     """Per knob: the cheapest setting indistinguishable from the reference on every QoI."""
     ref = rows[0]
     lines = []
@@ -173,7 +173,7 @@ def recommendations(rows: list[Row]) -> list[str]:
     return lines
 
 
-def write_csv(rows: list[Row], path: Path) -> Path:
+def write_csv(rows: list[StudyRow], path: Path) -> Path:
     fields = ["setting", "knob", "value", "status", "wall_s", "wall_estimated", "cpu_s", "speedup"]
     desc_keys: list[str] = []
     for r in rows:

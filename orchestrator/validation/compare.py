@@ -50,7 +50,7 @@ SOLVER_AGREEMENT_TOL = 1e-6
 
 
 @dataclass
-class Row:
+class ComparisonRow:
     quantity: str
     liggghts: Optional[float]
     reference: Optional[float]
@@ -69,7 +69,7 @@ class Row:
 class CompareReport:
     scene: str
     kind: str
-    rows: list[Row] = field(default_factory=list)
+    rows: list[ComparisonRow] = field(default_factory=list)
     wall_time_s: dict = field(default_factory=dict)
     run_dirs: dict = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
@@ -110,16 +110,16 @@ def _rel(a: Optional[float], b: Optional[float]) -> float:
     return abs(a - b) / scale if scale > 0 else 0.0
 
 
-def _row(quantity, lig, ref, cf, tol_cf, unit="", note="", tol_solvers=None) -> list[Row]:
+def _row(quantity, lig, ref, cf, tol_cf, unit="", note="", tol_solvers=None) -> list[ComparisonRow]:
     """Two rows' worth of checks folded in one: solvers vs each other and vs the closed form."""
     d_solvers = _rel(lig, ref)
     d_cf = max(_rel(lig, cf), _rel(ref, cf)) if cf is not None else 0.0
     tol_s = SOLVER_AGREEMENT_TOL if tol_solvers is None else tol_solvers
     # one row: the worse of the two normalised differences decides
     if cf is None:
-        return [Row(quantity, lig, ref, cf, d_solvers, tol_s, unit, note)]
+        return [ComparisonRow(quantity, lig, ref, cf, d_solvers, tol_s, unit, note)]
     worst = max(d_solvers / tol_s, d_cf / tol_cf) * tol_cf
-    return [Row(quantity, lig, ref, cf, worst, tol_cf, unit,
+    return [ComparisonRow(quantity, lig, ref, cf, worst, tol_cf, unit,
                 note or f"solvers differ by {d_solvers:.2e} (tol {tol_s:g})")]
 
 
@@ -382,7 +382,7 @@ def compare_bounce(scene: Scene, frames: dict[str, list[ParticleFrame]], report:
     L, R = fl["liggghts"], fl["reference"]
     n = min(len(L), len(R))
     if len(L) != len(R):
-        report.rows.append(Row("number of complete flights", len(L), len(R), None, 1.0, 0.0))
+        report.rows.append(ComparisonRow("number of complete flights", len(L), len(R), None, 1.0, 0.0))
     e_cf = hertz_damped_collision(scene.contact.restitution)[0] if isinstance(scene.contact, HertzContact) else None
     h0 = R[0]["apex_m"] - scene.particles.radius_m if R else None
     for k in range(n):
@@ -444,15 +444,15 @@ def compare_settling(scene: Scene, run_dirs: dict[str, Path], report: CompareRep
     nb_r = max(int(round((br.surface_height_m - 3 * d) / d)), 1)
     sig = math.sqrt(bl.packing_fraction_std**2 / nb_l + br.packing_fraction_std**2 / nb_r)
     diff = abs(bl.packing_fraction - br.packing_fraction)
-    report.rows.append(Row("packing fraction (slab volume)", bl.packing_fraction, br.packing_fraction, None,
+    report.rows.append(ComparisonRow("packing fraction (slab volume)", bl.packing_fraction, br.packing_fraction, None,
                            diff, 3 * sig, "", f"3 sigma of the bulk-bin means, sigma = {sig:.2e}"))
-    report.rows.append(Row("bed surface height", bl.surface_height_m, br.surface_height_m, None,
+    report.rows.append(ComparisonRow("bed surface height", bl.surface_height_m, br.surface_height_m, None,
                            abs(bl.surface_height_m - br.surface_height_m), 1.001 * d, "m",
                            "at most one bin (one diameter) apart: the profile's resolution"))
     counts_l = last["liggghts"].count
     counts_r = last["reference"].count
     n_all = particle_total(scene)
-    report.rows.append(Row("particles at the end", counts_l, counts_r, n_all,
+    report.rows.append(ComparisonRow("particles at the end", counts_l, counts_r, n_all,
                            float(max(abs(counts_l - counts_r), abs(counts_r - n_all))), 0.0))
     if scene.output.contacts:
         top = max(bl.surface_height_m, br.surface_height_m) + 2 * d
@@ -463,14 +463,14 @@ def compare_settling(scene: Scene, run_dirs: dict[str, Path], report: CompareRep
             (cl, vl), (cr, vr) = pl, pr
             tot_l, tot_r = int(cl.sum()), int(cr.sum())
             s_tot = math.sqrt(vl.sum() + vr.sum())
-            report.rows.append(Row("contacts (total, last snapshot)", tot_l, tot_r, None, abs(tot_l - tot_r),
+            report.rows.append(ComparisonRow("contacts (total, last snapshot)", tot_l, tot_r, None, abs(tot_l - tot_r),
                                    3 * s_tot, "", "3 sigma (per-bin variances summed)"))
             var = np.maximum(vl + vr, 1.0)
             z = np.abs(cl - cr) / np.sqrt(var)
             chi2 = float(np.sum((cl - cr) ** 2 / var))
             chi2_poisson = float(np.sum((cl - cr) ** 2 / np.maximum(cl + cr, 1)))
             dof = int(np.count_nonzero(cl + cr))
-            report.rows.append(Row("contacts per height: chi2 / dof", None, None, None, chi2 / max(dof, 1),
+            report.rows.append(ComparisonRow("contacts per height: chi2 / dof", None, None, None, chi2 / max(dof, 1),
                                    1.0 + 3.0 * math.sqrt(2.0 / max(dof, 1)), "",
                                    f"{dof} bins of one diameter, variance from {STRIPS} x strips or Poisson,"
                                    f" whichever is larger; worst bin {z.max():.2f} sigma;"

@@ -1,4 +1,4 @@
-"""Published sand-transport data and flux laws the wind sweep is compared with (PHYSICS.md section 9).
+"""Published sand-transport data and flux laws the wind sweep is compared with (docs/physics.md, wind-tunnel data and flux laws).
 
 Every law gives the saturated mass flux Q (kg per metre of width per second) of a 3D bed for a
 friction velocity u* (m/s), air density rho_a and gravity g; thresholds in m/s:
@@ -11,8 +11,8 @@ friction velocity u* (m/s), air density rho_a and gravity g; thresholds in m/s:
 
 with u_t the impact threshold (u*_it ~ 0.22 m/s for 0.33 mm sand, Bagnold A = 0.08; the fluid
 threshold is u*_ft ~ 0.27 m/s, A = 0.1). Bagnold's law is his original cubic form: it agrees with
-Duran-Kok within 15 % over u* = 0.4-0.6 m/s for 0.33 mm, as PHYSICS.md states; the variant
-1.5 rho_a/g (u* - u_t)^3 that PHYSICS.md writes beside it is ten times smaller there and agrees
+Duran-Kok within 15 % over u* = 0.4-0.6 m/s for 0.33 mm, as the literature states; the variant
+1.5 rho_a/g (u* - u_t)^3 that is often quoted beside it is ten times smaller there and agrees
 with none of the others, so it is not used.
 """
 

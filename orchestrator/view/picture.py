@@ -21,7 +21,7 @@ import numpy as np
 
 from ..stats.bed import measure_bed
 from ..gas.foamio import read_internal_field
-from ..gas.mesh import block_mesh
+from ..inputs.mesh import block_mesh
 from ..output.particles import ParticleFrame, read_particles
 from ..stats.rundata import RunData
 

@@ -8,10 +8,12 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from orchestrator.coupling.coupler import run_coupled
+from orchestrator.run.coupled import run_coupled
 from orchestrator.coupling.drag import drag_coefficient, terminal_velocity_m_s
 from orchestrator.output.particles import iter_particles
 from orchestrator.scene import scene_from_dict
+
+pytestmark = pytest.mark.solver
 
 D, RHO_P, RHO_F, MU = 3.3e-4, 2650.0, 1.2, 1.785e-5
 
@@ -123,7 +125,7 @@ def test_run_scene_writes_the_coupled_outputs(liggghts_binary, tmp_path):
 
     from orchestrator.run.driver import run_scene
 
-    from ..test_liggghts_runs import _to_toml
+    from ..dem.liggghts.test_liggghts_runs import _to_toml
 
     data = copy.deepcopy(ONE_PARTICLE)
     data["domain"]["height_y_m"] = 0.1
@@ -154,7 +156,7 @@ def test_a_grain_at_rest_ends_the_run_early_when_asked(liggghts_binary, tmp_path
 
     from orchestrator.run.driver import run_scene
 
-    from ..test_liggghts_runs import _to_toml
+    from ..dem.liggghts.test_liggghts_runs import _to_toml
 
     data = copy.deepcopy(ONE_PARTICLE)
     data["domain"]["height_y_m"] = 0.1

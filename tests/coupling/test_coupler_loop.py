@@ -11,9 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.coupling.coupler import Cadence, run_coupled
+from orchestrator.rundir.cadence import Cadence
+from orchestrator.coupling.local import LocalParticles
+from orchestrator.run.coupled import run_coupled
 from orchestrator.errors import SolverFailed
-from orchestrator.gas.mesh import block_mesh
+from orchestrator.inputs.mesh import block_mesh
 from orchestrator.gas.solver import ExchangeTiming, GasState
 from orchestrator.initial.placement import initial_state
 from orchestrator.rundir.layout import RunDir
@@ -26,7 +28,9 @@ WIND_M_S = 2.0
 class FakeGas:
     """A gas that never changes: U = (WIND_M_S, 0, 0) in every cell."""
 
-    proc = None
+    pid = None
+    running = False
+    exchange_path = None
 
     def __init__(self, scene, run_dir: Path):
         self.n = block_mesh(scene).n_cells
@@ -124,7 +128,7 @@ def _scene(schedule: str = "sequential"):
 def test_loop_runs_every_fluid_step_with_fakes(tmp_path, schedule):
     scene = _scene(schedule)
     gas, peer = FakeGas(scene, tmp_path), FakePeer(scene, tmp_path)
-    res = run_coupled(scene, tmp_path, dem="fake", max_fluid_steps=6, gas=gas, peer=peer)
+    res = run_coupled(scene, tmp_path, dem="fake", max_fluid_steps=6, gas=gas, peer=LocalParticles(peer, scene, block_mesh(scene)))
     assert res.fluid_steps == 6 and gas.received == [1, 2, 3, 4, 5, 6]
     assert gas.stopped and peer.closed and peer.stop_timeouts == [30.0]
     assert res.max_momentum_imbalance < 1e-12
@@ -139,7 +143,7 @@ def test_a_failing_peer_leaves_failure_txt_and_stops_the_gas(tmp_path):
     scene = _scene()
     gas, peer = FakeGas(scene, tmp_path), FakePeer(scene, tmp_path, fail_at=3)
     with pytest.raises(SolverFailed, match="stand-in failure at fluid step 3"):
-        run_coupled(scene, tmp_path, dem="fake", max_fluid_steps=6, gas=gas, peer=peer)
+        run_coupled(scene, tmp_path, dem="fake", max_fluid_steps=6, gas=gas, peer=LocalParticles(peer, scene, block_mesh(scene)))
     rd = RunDir(tmp_path)
     assert rd.failure_txt.read_text().startswith("stopped at fluid step 3 (t = ")
     assert gas.stopped is False  # its process is not running: nothing to ask
@@ -150,11 +154,11 @@ def test_a_failing_peer_leaves_failure_txt_and_stops_the_gas(tmp_path):
 
 def test_cadence_of_a_scene():
     scene = _scene()
-    c = Cadence.of(scene)
+    c = Cadence.fluid(scene)
     assert c.last == scene.fluid_steps == 100 and c.dem_steps == 10
     assert c.checkpoints(c.last) and not c.checkpoints(c.last - 1)
-    assert not Cadence.of(scene, max_fluid_steps=5).checkpoints(5)
-    assert c.samples_q(c.last) and c.writes_csv(c.csv_every)
+    assert not Cadence.fluid(scene, max_fluid_steps=5).checkpoints(5)
+    assert c.samples(c.last) and c.outputs(c.output_every)
 
 
 class StillGas(FakeGas):
@@ -174,8 +178,8 @@ def test_a_run_at_rest_ends_early_when_asked(tmp_path):
     data["coupling"]["stop_at_rest_s"] = 0.0005
     scene = scene_from_dict(data)
     gas, peer = StillGas(scene, tmp_path), FakePeer(scene, tmp_path)
-    res = run_coupled(scene, tmp_path, dem="fake", gas=gas, peer=peer)
-    q_every = Cadence.of(scene).q_every * scene.coupling.fluid_dt_s
+    res = run_coupled(scene, tmp_path, dem="fake", gas=gas, peer=LocalParticles(peer, scene, block_mesh(scene)))
+    q_every = Cadence.fluid(scene).thermo_every * scene.coupling.fluid_dt_s
     # at rest from the first sample after t = 0; ended at the first sample 0.5 ms later
     assert res.at_rest_from_s == pytest.approx(q_every)
     assert res.fluid_steps * scene.coupling.fluid_dt_s == pytest.approx(q_every + 0.0005, abs=q_every)
@@ -190,7 +194,7 @@ def test_a_run_at_rest_ends_early_when_asked(tmp_path):
     (tmp_path / "full").mkdir()
     res_full = run_coupled(scene_from_dict({**data, "coupling": {**data["coupling"], "stop_at_rest_s": None}}),
                            tmp_path / "full", dem="fake", max_fluid_steps=scene.fluid_steps,
-                           gas=StillGas(scene, tmp_path / "full"), peer=FakePeer(scene, tmp_path / "full"))
+                           gas=StillGas(scene, tmp_path / "full"), peer=LocalParticles(FakePeer(scene, tmp_path / "full"), scene, block_mesh(scene)))
     assert res_full.fluid_steps == scene.fluid_steps and res_full.at_rest_from_s is None
     # moving again resets the rest; held grains are not at rest yet
     w = RestWatch(release_s=0.1, for_s=0.2)

@@ -13,12 +13,15 @@ from __future__ import annotations
 import copy
 
 import numpy as np
+import pytest
 
-from orchestrator.coupling.coupler import run_coupled
+from orchestrator.run.coupled import run_coupled
 from orchestrator.output.particles import iter_particles
 from orchestrator.scene import scene_from_dict
 
 from ..conftest import case_dict
+
+pytestmark = pytest.mark.solver
 
 BLOCKS = 5
 

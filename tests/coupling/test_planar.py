@@ -12,8 +12,10 @@ from __future__ import annotations
 import copy
 
 import numpy as np
+import pytest
 
-from orchestrator.coupling.coupler import in_plane, run_coupled
+from orchestrator.coupling.coupler import in_plane
+from orchestrator.run.coupled import run_coupled
 from orchestrator.gas.foamio import read_internal_field, time_dirs
 from orchestrator.output.particles import iter_particles
 from orchestrator.scene import scene_from_dict
@@ -21,6 +23,7 @@ from orchestrator.scene import scene_from_dict
 from ..conftest import case_dict
 
 
+@pytest.mark.solver
 def test_quickstart_mesh_keeps_gas_and_grains_in_the_plane(tmp_path, liggghts_binary):
     data = copy.deepcopy(case_dict("quickstart"))
     data["time"]["duration_s"] = 0.002

@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.rundir.layout import checkpoint
-from orchestrator.coupling.coupler import run_coupled
+from orchestrator.rundir import checkpoint
+from orchestrator.run.coupled import run_coupled
 from orchestrator.errors import RestartError
 from orchestrator.output.particles import iter_particles
 from orchestrator.initial.placement import particle_total
@@ -67,6 +67,7 @@ def reference_runs(tmp_path_factory):
     return whole, broken, r_whole, r_broken, first_half
 
 
+@pytest.mark.solver
 def test_reference_restart_repeats_the_uninterrupted_run(reference_runs):
     whole, broken, r_whole, r_broken, (_, first) = reference_runs
     assert first.step == round(BREAK_S / 2e-5) and first.dem == "reference"
@@ -84,6 +85,7 @@ def test_reference_restart_repeats_the_uninterrupted_run(reference_runs):
         assert (whole / "post" / f"contacts_{step}.txt").read_text() == (broken / "post" / f"contacts_{step}.txt").read_text()
 
 
+@pytest.mark.solver
 def test_checkpoint_layout_and_logs(reference_runs):
     _, broken, _, _, _ = reference_runs
     ck, info = checkpoint.latest(broken)
@@ -96,6 +98,7 @@ def test_checkpoint_layout_and_logs(reference_runs):
     assert (broken / "gas" / "log.sandFoam.to-step-300").is_file()
 
 
+@pytest.mark.solver
 def test_restart_refuses_a_changed_scene_or_solver(reference_runs):
     _, broken, _, _, _ = reference_runs
     data = scene_data(0.02)
@@ -151,6 +154,7 @@ def resting_start(duration_s: float):
     return scene_from_dict(data)
 
 
+@pytest.mark.solver
 def test_liggghts_restart_continues_the_trajectory(tmp_path, liggghts_binary):
     whole, broken = tmp_path / "whole", tmp_path / "broken"
     whole.mkdir()
@@ -177,6 +181,7 @@ def _cli(args: list[str], cwd: Path, **kw):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
 
 
+@pytest.mark.solver
 def test_killed_run_restarts_from_its_last_checkpoint(tmp_path, reference_runs):
     """kill -9 of the coupler after a checkpoint; `sandstorm run --restart` repeats the whole run."""
     whole = reference_runs[0]
@@ -226,6 +231,7 @@ def test_restart_cli_on_a_missing_run_dir(tmp_path):
     assert p.returncode != 0 and "does not exist" in err and "Traceback" not in err
 
 
+@pytest.mark.solver
 def test_concurrent_schedule_restart_repeats_too(tmp_path):
     """The concurrent schedule carries the lag's momentum to the next step: the carry is saved."""
     def concurrent(duration_s):
@@ -253,6 +259,7 @@ def _top_tau(u_file: Path) -> float:
     return float(re.search(r"tau\s+\(\s*(\S+)", top).group(1))
 
 
+@pytest.mark.solver
 def test_restart_with_the_wind_lowered(reference_runs, tmp_path):
     """The wind-tunnel way to the impact threshold: continue a run with a weaker forcing. The
     restart takes the new u*, the gas continues with the top stress of the new one (written into

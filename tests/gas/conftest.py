@@ -6,15 +6,10 @@ solver is a test FAILURE with the fix in the message, never a skip.
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from orchestrator.errors import SetupError  # noqa: E402
-from orchestrator.gas import OpenFOAMProfile  # noqa: E402
+from orchestrator.errors import SetupError
+from orchestrator.gas import OpenFOAMProfile
 
 
 @pytest.fixture(scope="session")

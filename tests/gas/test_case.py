@@ -10,11 +10,11 @@ import jinja2
 import numpy as np
 import pytest
 
-from gas_scenes import gas_scene
+from .gas_scenes import gas_scene
 from orchestrator.errors import SceneError, SetupError
 from orchestrator.gas import case as case_mod
 from orchestrator.gas import case_options, render_case
-from orchestrator.gas.mesh import block_mesh, graded_edges
+from orchestrator.inputs.mesh import block_mesh, graded_edges
 from orchestrator.gas.profile import OpenFOAMProfile, app_source_dir, app_source_hash
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -114,12 +114,14 @@ def test_missing_sandfoam_is_a_clear_setup_error(tmp_path, monkeypatch):
         OpenFOAMProfile.detect()
 
 
+@pytest.mark.solver
 def test_profile_finds_the_built_solver(profile):
     assert profile.sandfoam.is_file()
     assert profile.env()["WM_PROJECT_DIR"]
     assert profile.version == "v1912"
 
 
+@pytest.mark.solver
 def test_build_script_is_cached_and_fast():
     import time
 
@@ -150,7 +152,7 @@ def test_gas_solver_tolerances_reach_fvsolution_and_bad_ones_are_refused():
 
 
 def test_a_restart_may_change_the_solver_tolerances_but_not_the_gas():
-    from orchestrator.rundir.layout import checkpoint
+    from orchestrator.rundir import checkpoint
     from orchestrator.scene import scene_from_dict
 
     base = gas_scene(turbulence="k-epsilon", u_star=0.5)

@@ -14,6 +14,7 @@ from orchestrator.scene.tomlfile import scene_toml
 CASE = Path(__file__).resolve().parents[2] / "cases" / "clear-air"
 
 
+@pytest.mark.solver
 def test_clear_air_case_total_stress_and_log_law(tmp_path, profile):
     s = run_scene(CASE, tmp_path / "run", show_progress=False)
     print(f"MEASURED clear air: stress deviation {s['stress_max_deviation']:.2e}, u*_fit {s['u_star_fit_m_s']:.4f}"

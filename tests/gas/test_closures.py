@@ -18,10 +18,12 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from gas_scenes import gas_scene
+from .gas_scenes import gas_scene
 from orchestrator.gas import GasSolver, SolverControls, case_options
 from orchestrator.gas.closure import KAPPA, PHI_MAX, R_C, KEpsilonCoeffs, TwoPhaseCoeffs
 from orchestrator.gas.foamio import read_internal_field
+
+pytestmark = pytest.mark.solver
 
 PCG = SolverControls(n_outer=3, n_correctors=2, p_solver="PCG")
 

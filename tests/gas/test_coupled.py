@@ -8,9 +8,11 @@ import time
 import numpy as np
 import pytest
 
-from gas_scenes import gas_scene
+from .gas_scenes import gas_scene
 from orchestrator.errors import SolverFailed
 from orchestrator.gas import GasSolver, SolverControls, case_options
+
+pytestmark = pytest.mark.solver
 
 RHO, MU, TAU = 1.2, 1.785e-5, 0.012
 DT = 1e-3

@@ -15,8 +15,10 @@ import math
 import numpy as np
 import pytest
 
-from gas_scenes import gas_scene
+from .gas_scenes import gas_scene
 from orchestrator.gas import GasSolver, KEpsilonCoeffs, SolverControls, case_options
+
+pytestmark = pytest.mark.solver
 
 KAPPA = 0.41
 # large time steps march these stiff 1D problems to steady state; the explicit
@@ -95,7 +97,7 @@ def test_laminar_static_drag_layer_matches_1d_solution(tmp_path, profile):
     nu, tau_k = mu / rho, tau / rho
     H, h, K = 0.1, 0.02, 100.0  # m = sqrt(K/nu) = 100 1/m, m h = 2
     s = gas_scene(cells_x=1, cells_y=100, height_y=H, density=rho, viscosity=mu, shear_stress=tau)
-    from orchestrator.gas.mesh import block_mesh
+    from orchestrator.inputs.mesh import block_mesh
 
     yc = block_mesh(s).centres()[:, 1]
     ksl = np.where(yc < h, K, 0.0)
@@ -119,7 +121,7 @@ def test_laminar_static_drag_layer_matches_1d_solution(tmp_path, profile):
 
 
 def log_law_initial(scene, u_star, factor=0.8):
-    from orchestrator.gas.mesh import block_mesh
+    from orchestrator.inputs.mesh import block_mesh
 
     bm = block_mesh(scene)
     y = bm.centres()[:, 1]
@@ -173,7 +175,7 @@ def test_k_epsilon_constant_stress_layer(tmp_path, profile, coeffs):
 def test_reduces_to_pimplefoam(tmp_path, profile):
     """alpha = 1, no drag: sandFoam and stock pimpleFoam give the same transient 2D field."""
     s = gas_scene(cells_x=16, cells_y=16, length_x=0.05, height_y=0.05, viscosity=1.2e-4, shear_stress=0.012)
-    from orchestrator.gas.mesh import block_mesh
+    from orchestrator.inputs.mesh import block_mesh
 
     c = block_mesh(s).centres()
     U0 = np.zeros((len(c), 3))

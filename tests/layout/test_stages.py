@@ -12,8 +12,8 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parents[2] / "orchestrator"
 
 STAGES = (
-    "errors", "scene", "initial", "inputs", "rundir", "output", "checks", "runtime",
-    "coupling", "gas", "dem", "stats", "run", "report", "study", "validation", "view",
+    "errors", "scene", "initial", "inputs", "checks", "runtime", "rundir", "output",
+    "coupling", "gas", "dem", "stats", "run", "view", "report", "study", "validation",
     "stability", "bench", "api", "cli",
 )
 

@@ -40,6 +40,7 @@ def test_the_plan_has_every_fault_once_and_both_dems():
     assert draw(N, SEED) == trials and draw(N, SEED + 1) != trials
 
 
+@pytest.mark.solver
 def test_every_trial_passes_every_check(campaign):
     _, outcomes = campaign
     for o in outcomes:
@@ -55,6 +56,7 @@ def test_every_trial_passes_every_check(campaign):
     assert any(not math.isnan(o.restart_from_s) for o in outcomes), "no trial restarted from a checkpoint"
 
 
+@pytest.mark.solver
 def test_outputs_table_csv_figure(campaign):
     out, outcomes = campaign
     rows = list(csv.DictReader(open(out / "report" / "faults.csv")))
@@ -65,6 +67,7 @@ def test_outputs_table_csv_figure(campaign):
     assert (out / "report" / "faults.png").stat().st_size > 10_000
 
 
+@pytest.mark.solver
 def test_the_checks_catch_damage(campaign, tmp_path):
     out, outcomes = campaign
     ref = out / "reference-reference"

@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from orchestrator.output.particles import iter_particles
 from orchestrator.runtime.process import pid_alive as alive
@@ -28,6 +29,8 @@ from orchestrator.scene.tomlfile import to_toml
 
 from ..conftest import as_foreground
 from .scenes import bed
+
+pytestmark = pytest.mark.solver
 
 ROOT = Path(__file__).resolve().parents[2]
 STOP_WITHIN_S = 10.0

@@ -16,6 +16,7 @@ def _report(r):
     print(f"\nMEASURED\n{format_table([r])}\n{r.reason}")
 
 
+@pytest.mark.solver
 @pytest.mark.parametrize("case", STABLE, ids=[c.name for c in STABLE])
 def test_stable_case_with_liggghts(case, tmp_path, liggghts_binary):
     r = run_case(case, tmp_path, "liggghts")
@@ -27,7 +28,9 @@ def test_stable_case_with_liggghts(case, tmp_path, liggghts_binary):
     assert m["max_speed_m_s"] < m["speed_bound_m_s"]
 
 
-REFERENCE = ["stiff-quartz", "impact-10ms", "dense-overlap", "fine-particles"]
+REFERENCE = [pytest.param(c.name, marks=pytest.mark.solver) if "coupled" in c.tags else c.name  # coupled: sandFoam
+             for name in ["stiff-quartz", "impact-10ms", "dense-overlap", "fine-particles"]
+             for c in CASES if c.name == name]
 
 
 @pytest.mark.parametrize("name", REFERENCE)

@@ -5,16 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from orchestrator.coupling.census import ParticleCensus
+from orchestrator.checks.census import ParticleCensus
 
 from orchestrator.scene.contact_theory import characteristic_impact_speed_m_s
 from orchestrator.coupling.voidfraction import void_fraction
 from orchestrator.errors import SolverFailed
-from orchestrator.gas.mesh import block_mesh
+from orchestrator.inputs.mesh import block_mesh
 from orchestrator.gas.solver import GasState
 from orchestrator.scene import scene_from_dict
 from orchestrator.stability.cases import dense_overlap, hex_bed
-from orchestrator.runtime.watchdog import GAS_SPEED_FACTOR, SPEED_FACTOR, Watchdog, elastic_energy_j, initial_overlap_findings, max_overlap_fraction, release_speed_m_s, speed_bound_m_s
+from orchestrator.runtime.watchdog import Watchdog
+from orchestrator.checks.bounds import GAS_SPEED_FACTOR, SPEED_FACTOR, elastic_energy_j, initial_overlap_findings, max_overlap_fraction, release_speed_m_s, speed_bound_m_s
 
 from .scenes import bed
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import orchestrator.coupling.coupler as coupler
+from orchestrator.run.coupled import run_coupled
 import orchestrator.runtime.watchdog as watchdog
 from orchestrator.errors import SolverFailed
 from orchestrator.output.particles import iter_particles
@@ -26,6 +26,7 @@ def _outputs_readable(run_dir, min_rows=2):
     return rows, frames
 
 
+@pytest.mark.solver
 @pytest.mark.parametrize("dem", ["liggghts", "reference"])
 def test_speed_bound_stops_the_run(dem, tmp_path, monkeypatch, liggghts_binary):
     """With the bound lowered to 0.01 m/s, grains falling from rest cross it after ~1 ms (step ~51)."""
@@ -33,7 +34,7 @@ def test_speed_bound_stops_the_run(dem, tmp_path, monkeypatch, liggghts_binary):
     v_char = 3 * 3.5
     monkeypatch.setattr(watchdog, "SPEED_FACTOR", 0.01 / v_char)
     with pytest.raises(SolverFailed) as info:
-        coupler.run_coupled(scene, tmp_path, dem)
+        run_coupled(scene, tmp_path, dem)
     msg = str(info.value)
     label = "LIGGGHTS" if dem == "liggghts" else "reference DEM"
     assert msg.startswith(f"{label} failed: fluid step ")
@@ -44,6 +45,7 @@ def test_speed_bound_stops_the_run(dem, tmp_path, monkeypatch, liggghts_binary):
     assert (tmp_path / "failure.txt").read_text().startswith(f"stopped at fluid step {step} ")
 
 
+@pytest.mark.solver
 def test_nan_drag_force_stops_the_run(tmp_path, monkeypatch):
     """The reference DEM's particle side runs in this process, where a drag can be poisoned; the
     LIGGGHTS worker's census travels through its exchange record (test_census_survives_the_record)."""
@@ -62,7 +64,7 @@ def test_nan_drag_force_stops_the_run(tmp_path, monkeypatch):
 
     monkeypatch.setattr(particle_side, "particle_force", poisoned)
     with pytest.raises(SolverFailed) as info:
-        coupler.run_coupled(scene, tmp_path, "reference")
+        run_coupled(scene, tmp_path, "reference")
     msg = str(info.value)
     assert msg.startswith("coupler failed: fluid step 30 (t = 0.0006 s): the drag force on particle 18 is not finite")
     _outputs_readable(tmp_path)
@@ -70,7 +72,7 @@ def test_nan_drag_force_stops_the_run(tmp_path, monkeypatch):
 
 def test_census_survives_the_record(tmp_path):
     """A non-finite drag and a lost grain, as the LIGGGHTS worker reports them, reach the watchdog."""
-    from orchestrator.coupling.census import ParticleCensus
+    from orchestrator.checks.census import ParticleCensus
     from orchestrator.coupling.particle_side import CellFeed, StepReply
     from orchestrator.dem.liggghts.exchange import DemExchange
     from orchestrator.runtime.watchdog import Watchdog
@@ -99,6 +101,7 @@ def test_census_survives_the_record(tmp_path):
         Watchdog(scene).check_census(9, 0.1, back.census)
 
 
+@pytest.mark.solver
 def test_diverged_gas_stops_the_run(tmp_path, monkeypatch, liggghts_binary):
     from orchestrator.gas.solver import GasSolver
 
@@ -113,18 +116,19 @@ def test_diverged_gas_stops_the_run(tmp_path, monkeypatch, liggghts_binary):
 
     monkeypatch.setattr(GasSolver, "step", diverging)
     with pytest.raises(SolverFailed) as info:
-        coupler.run_coupled(scene, tmp_path, "liggghts")
+        run_coupled(scene, tmp_path, "liggghts")
     msg = str(info.value)
     assert msg.startswith("sandFoam failed: fluid step 25 (t = 0.0005 s): U is not finite in cell 20 (centre x =")
     assert "diverged" in msg and "last lines of log.sandFoam" in msg
     _outputs_readable(tmp_path)
 
 
+@pytest.mark.solver
 def test_clean_run_reports_watchdog_numbers(tmp_path):
     data = bed(duration=0.001)
     data["coupling"]["alpha_min"] = 0.6  # the lattice bed's cells (alpha ~ 0.53) hit the bound
     scene = scene_from_dict(data)
-    r = coupler.run_coupled(scene, tmp_path, "reference")
+    r = run_coupled(scene, tmp_path, "reference")
     w = r.watchdog
     assert w.checks == r.fluid_steps + 1 == 51
     assert w.bounded_cells_max == r.bounded_cells_max > 0

@@ -9,7 +9,7 @@ import numpy as np
 
 from orchestrator.output.contacts import ContactFrame, write_contacts
 from orchestrator.output.particles import ParticleFrame, write_particles
-from orchestrator.inputs.input_set import run_record
+from orchestrator.run.inputs import run_record
 from orchestrator.scene import scene_from_dict
 
 D = 3.3e-4

@@ -5,7 +5,7 @@ import pytest
 
 from orchestrator.gas.closure import KAPPA as MIXING_LENGTH_KAPPA
 from orchestrator.gas.closure import log_law_kappa
-from orchestrator.gas.mesh import graded_edges
+from orchestrator.inputs.mesh import graded_edges
 from orchestrator.stats.loglaw import fit_log_law, fit_log_law_many
 from orchestrator.stats.pipeline import log_law_kappa_for
 

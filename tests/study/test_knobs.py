@@ -17,7 +17,7 @@ from orchestrator.study.metrics import QOIS, Estimate
 from orchestrator.study.plan import REFERENCE_ID, plan
 from orchestrator.scene.tomlfile import scene_toml
 from orchestrator.study.spec import KnobSpec, apply_knob, load_study
-from orchestrator.study.table import Error, Row, describe, table_lines
+from orchestrator.study.table import Error, StudyRow, describe, table_lines
 
 ROOT = Path(__file__).resolve().parents[2]
 QUICK = load_scene(ROOT / "cases" / "quickstart")
@@ -187,7 +187,7 @@ reference = "k-epsilon"
     assert [closure_of(x.scene) for x in points] == ["k-epsilon", "mixing-length/solid-fraction", "laminar"]
     assert [describe(x)["turbulence"] for x in points] == ["k-epsilon", "mixing-length/solid-fraction", "laminar"]
     nan = Estimate(math.nan, math.nan, "not run")
-    rows = [Row(x, "ok", 1.0, 1.0, False, {k: nan for k in QOIS}, {k: Error(*[math.nan] * 4) for k in QOIS})
+    rows = [StudyRow(x, "ok", 1.0, 1.0, False, {k: nan for k in QOIS}, {k: Error(*[math.nan] * 4) for k in QOIS})
             for x in points]
     head, rule, ref_line, long_line = table_lines(rows)[:4]
     assert long_line.startswith("turbulence=mixing-length/solid-fraction ok")  # the column fits the label

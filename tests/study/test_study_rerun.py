@@ -12,6 +12,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from orchestrator.errors import RunDirBusy
 from orchestrator.rundir.lock import RunLock
 from orchestrator.scene.tomlfile import to_toml
@@ -54,6 +56,7 @@ def results(out: Path) -> dict:
     return {p.name: json.loads((p / "result.json").read_text()) for p in out.iterdir() if (p / "result.json").is_file()}
 
 
+@pytest.mark.slow  # 50-100 s on the loaded 2-core machine: the heaviest pure-Python test
 def test_a_study_runs_its_points_again_or_reuses_them(tmp_path):
     path = write_study(tmp_path)
     out = tmp_path / "out"

@@ -17,6 +17,8 @@ from orchestrator.scene import load_scene
 
 from ..conftest import as_foreground
 
+pytestmark = pytest.mark.solver
+
 ROOT = Path(__file__).resolve().parents[2]
 
 TINY = """
@@ -58,7 +60,6 @@ reference = 0.15
 """
 
 
-@pytest.mark.liggghts
 def test_tiny_sweep(tmp_path, liggghts_binary):
     study = tmp_path / "study.toml"
     study.write_text(TINY.replace("{base}", str(ROOT / "cases" / "quickstart")))
@@ -106,7 +107,6 @@ def test_tiny_sweep(tmp_path, liggghts_binary):
     assert rows2["dt_fraction=0.9"]["status"] == "not run"
 
 
-@pytest.mark.liggghts
 def test_ctrl_c_stops_every_point_and_solver(tmp_path, liggghts_binary):
     """SIGINT to the sweep: both running points and their solvers stop; no process outlives it."""
     study = tmp_path / "study.toml"

@@ -19,7 +19,7 @@ import numpy as np
 
 from orchestrator.stats.bed import measure_bed
 from orchestrator.gas.foamio import read_internal_field, time_dirs
-from orchestrator.gas.mesh import block_mesh
+from orchestrator.inputs.mesh import block_mesh
 from orchestrator.output.particles import particle_files, read_particles
 from orchestrator.scene import scene_from_dict
 

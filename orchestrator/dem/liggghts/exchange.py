@@ -11,7 +11,7 @@ name and renamed). The DEM process computes the particles' half of the exchange 
   volume (m^3; the gas fraction follows from it exactly as the DEM bounded it), Ksl, Sx, Sy, Sz
   (the feed of gas step n + 1) and Fx, Fy, Fz (the drag the particles received in step n, summed
   per cell), then CENSUS_ROWS rows holding, flattened, the particle census
-  (``orchestrator.coupling.census``) of the state after step n.
+  (``orchestrator.checks.census``) of the state after step n.
 
 ``worker.json`` (written by the coupler before the DEM starts) holds the resolved scene and the
 watchdog's speed bound. Each writer rings the reader's doorbell (``dem.bell``,
@@ -24,18 +24,16 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
-from typing import Callable, Literal, Optional
+from typing import Literal
 
 import numpy as np
 
-from ...coupling.census import WIDTH as CENSUS_WIDTH
-from ...coupling.census import ParticleCensus
+from ...checks.census import WIDTH as CENSUS_WIDTH
+from ...checks.census import ParticleCensus
 from ...coupling.particle_side import CellFeed, StepReply
-from ...runtime.exchange.doorbell import Doorbell, bell_path, bells_wanted, make_bells
-from ...runtime.exchange.records import KIND_FROM_DEM, KIND_TO_DEM, STOP_FILE, read_record, step_file, write_record
-from ...runtime.exchange.wait import wait_for_file
+from ...runtime.exchange.directory import ExchangeDirectory
+from ...runtime.exchange.records import KIND_FROM_DEM, KIND_TO_DEM, read_record, write_record
 
 FROM_DEM_COLUMNS = ("solid_volume", "Ksl", "Sx", "Sy", "Sz", "Fx", "Fy", "Fz")
 CENSUS_ROWS = math.ceil(CENSUS_WIDTH / len(FROM_DEM_COLUMNS))
@@ -50,45 +48,19 @@ def restart_file_name(step: int | str) -> str:
     return f"dem-{step}.restart"
 
 
-class DemExchange:
+class DemExchange(ExchangeDirectory):
     """The exchange directory between the coupler and one DEM process, seen from one side."""
 
     def __init__(self, directory: Path, side: Literal["coupler", "dem"] = "coupler"):
-        self.dir = Path(directory)
+        me, peer = (COUPLER_READER, DEM_READER) if side == "coupler" else (DEM_READER, COUPLER_READER)
+        super().__init__(directory, me=me, peer=peer)
         self.side = side
-        self.inbox: Optional[Doorbell] = None
-        self.outbox: Optional[Doorbell] = None
-
-    def prepare(self, bells: Optional[bool] = None) -> None:
-        """(The coupler, before starting the DEM.) Empty the directory and make the bells."""
-        self.close()
-        self.dir.mkdir(parents=True, exist_ok=True)
-        for f in self.dir.iterdir():
-            if f.is_file() or f.is_fifo():
-                f.unlink()
-        if bells_wanted() if bells is None else bells:
-            make_bells(self.dir, (DEM_READER, COUPLER_READER))
-        self.open_bells()
-
-    def open_bells(self) -> None:
-        """Open this side's bells where the directory has them (else both sides poll)."""
-        mine, theirs = (COUPLER_READER, DEM_READER) if self.side == "coupler" else (DEM_READER, COUPLER_READER)
-        self.inbox = Doorbell.open(bell_path(self.dir, mine))
-        self.outbox = Doorbell.open(bell_path(self.dir, theirs))
-
-    def ring(self) -> None:
-        if self.outbox is not None:
-            self.outbox.ring()
 
     def to_dem(self, step: int) -> Path:
-        return self.dir / step_file("to_dem", step)
+        return self.record("to_dem", step)
 
     def from_dem(self, step: int) -> Path:
-        return self.dir / step_file("from_dem", step)
-
-    @property
-    def stop_file(self) -> Path:
-        return self.dir / STOP_FILE
+        return self.record("from_dem", step)
 
     def write_setup(self, setup: dict) -> None:
         (self.dir / SETUP_FILE).write_text(json.dumps(setup))
@@ -129,18 +101,3 @@ class DemExchange:
         tail = d[cells:].ravel()
         feed = CellFeed.from_solid(d[:cells, 0].copy(), volumes, alpha_min, d[:cells, 1].copy(), d[:cells, 2:5].copy())
         return StepReply(step, feed, d[:cells, 5:8].copy(), ParticleCensus.from_row(tail))
-
-    def request_stop(self) -> None:
-        tmp = self.dir / ".stop.tmp"
-        tmp.write_text("stop\n")
-        os.replace(tmp, self.stop_file)
-        self.ring()
-
-    def wait(self, path: Path, timeout_s: float, alive: Optional[Callable[[], bool]] = None) -> str:
-        return wait_for_file(path, timeout_s, alive, bell=self.inbox)
-
-    def close(self) -> None:
-        for bell in (self.inbox, self.outbox):
-            if bell is not None:
-                bell.close()
-        self.inbox = self.outbox = None

@@ -21,7 +21,7 @@ import numpy as np
 
 from ...coupling.particle_side import StepReply
 from ...errors import SolverFailed, last_lines
-from ...gas.mesh import block_mesh
+from ...inputs.mesh import block_mesh
 from ...runtime.process import ManagedProcess, exit_text
 from ...rundir.layout import RunDir
 from ...scene import Scene
@@ -34,12 +34,11 @@ WORKER_LOG = "log.liggghts-worker"
 
 
 class LiggghtsPeer:
-    """LIGGGHTS in its own process (``orchestrator.dem.liggghts.worker``) behind file exchange."""
+    """LIGGGHTS in its own process (``orchestrator.dem.liggghts.worker``) behind file exchange: a
+    ``ParticlePort`` (its worker computes the particle side on each of its ranks)."""
 
     name = "liggghts"
     label = "LIGGGHTS"
-    computes_particle_side = True
-    """The coupler hands it cells, not particles (``orchestrator.coupling.local`` is not needed)."""
 
     def __init__(self, scene: Scene, run_dir: Path, timeout_s: float = 120.0, exchange_dir: Path | None = None,
                  ranks: int | None = None):
@@ -167,7 +166,7 @@ class LiggghtsPeer:
             self.proc.stop()
             self.proc = None
         if self.exchange.inbox is not None:
-            self.timing["wake"] = self.exchange.inbox.stats()
+            self.timing["wake"] = self.exchange.bell_stats()
         self.exchange.close()
         if getattr(self, "_log", None) is not None:
             self._log.close()

@@ -14,7 +14,7 @@ from typing import Any, Optional
 
 import numpy as np
 
-from ...coupling.census import ParticleCensus
+from ...checks.census import ParticleCensus
 
 DECIDE_POLL_S = 0.0005
 """How often a waiting rank looks for rank 0's decision."""

@@ -42,9 +42,10 @@ import numpy as np
 
 from ...coupling.particle_side import ParticleSide, StepReply
 from ...runtime.exchange.profile import StepProfile
-from ...gas.mesh import block_mesh
+from ...inputs.mesh import block_mesh
 from ...runtime.heap import keep_freed_memory
 from ...runtime.process import pid_alive
+from ...rundir.cadence import Cadence
 from ...rundir.layout import RunDir
 from ...scene import scene_from_dict
 from .deck import DECK_FILE
@@ -56,7 +57,7 @@ EXIT_PEER_GONE = 3
 EXIT_INVARIANT = 4
 
 GO, STOP, DEAD, TIMEOUT = 0, 1, 2, 3
-OUTCOMES = {"ready": GO, "dead": DEAD, "timeout": TIMEOUT}
+OUTCOMES = {"ready": GO, "stop": STOP, "dead": DEAD, "timeout": TIMEOUT}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -93,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if ranks.root:
             if ex.inbox is not None:
-                prof.wake = ex.inbox.stats()
+                prof.wake = ex.bell_stats()
             ex.close()
             try:
                 prof.write(Path("."))
@@ -102,117 +103,143 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(args: argparse.Namespace, ex: DemExchange, prof: StepProfile, ranks: SerialRanks) -> int:
-    lmp = LiggghtsLibrary(log_file=RunDir(".").log("liggghts"), comm=ranks.handle())  # the run directory is the cwd
+    return CoupledWorker(args, ex, prof, ranks).run()
 
-    def fail(code: int, message: str) -> int:
+
+class CoupledWorker:
+    """LIGGGHTS stepped by the coupler: the deck loaded, then per fluid step the gas velocity
+    waited for, the drag applied, the DEM steps run and the reply written (each step a method)."""
+
+    def __init__(self, args: argparse.Namespace, ex: DemExchange, prof: StepProfile, ranks: SerialRanks):
+        self.args, self.ex, self.prof, self.ranks = args, ex, prof, ranks
+        self.lmp = LiggghtsLibrary(log_file=RunDir(".").log("liggghts"), comm=ranks.handle())  # the run dir is the cwd
+        self.k = args.steps_per_exchange
+        self.every = args.thermo_every or self.k
+
+    def run(self) -> int:
+        """Load the deck, check the ids, then every fluid step of the segment in the scene's schedule."""
+        args, lmp = self.args, self.lmp
+        lmp.file(args.deck)
+        lmp.command("run 0 post no")
+        n0 = lmp.natoms
+        self.dt = lmp.dt_s
+        if not _ids_one_to_n(self.ranks, lmp.ids(), n0):
+            return self.fail(EXIT_INVARIANT, f"particle ids must be 1..{n0} (the deck's data file numbers them so)")
+        self.set_up()
+        outcome, u = self.gas(args.first_exchange)
+        if outcome != GO:
+            return self.ended(outcome, args.first_exchange + 1)
+        self.reply(args.first_exchange, u, self.observe())
+        for n in range(args.first_exchange + 1, args.exchanges + 1):
+            outcome, u, seen = self.step(n, u)
+            if outcome != GO:
+                return self.ended(outcome, n)
+            self.reply(n, u, seen)
+            self.prof.steps += 1
         lmp.set_logging(True)
-        lmp.command(f'print "sandstorm coupled worker: {message}"')
-        if ranks.root:
-            print(f"LIGGGHTS worker: {message}", file=sys.stderr, flush=True)
+        lmp.command(f'print "sandstorm coupled worker: finished {args.exchanges} fluid steps"')
         lmp.close()
+        return 0
+
+    def set_up(self) -> None:
+        """The scene and the speed bound from the coupler's set-up file, the particle side and the cadence."""
+        setup = self.ranks.bcast_object(self.ex.read_setup() if self.ranks.root else None)
+        scene = scene_from_dict(setup["scene"])
+        mesh = block_mesh(scene)
+        self.side = ParticleSide(scene, mesh, setup["speed_bound_m_s"], reduce=self.ranks.allreduce_sum,
+                                 combine=self.ranks.combine_census)
+        self.concurrent = scene.coupling.schedule == "concurrent"
+        self.cells = mesh.n_cells
+        self.cadence = Cadence(last=self.args.exchanges, output_every=scene.fluid_steps_per_output,
+                               thermo_every=scene.fluid_steps_per_thermo,
+                               checkpoint_every=self.args.checkpoint_every, dem_steps=self.k)
+
+    def step(self, n: int, u: np.ndarray) -> tuple:
+        """Fluid step n: (outcome, the gas velocity of step n, what the reply needs of the state)."""
+        if self.concurrent:  # the drag from the gas velocity the feed was prepared with; the gas solves meanwhile
+            if self.drag(n, u):
+                self.advance(n)
+            seen = self.observe()  # while the gas may still be solving
+            outcome, u = self.gas(n)
+            return outcome, u, seen
+        outcome, u = self.gas(n)
+        if outcome != GO:
+            return outcome, u, None
+        if self.drag(n, u):
+            self.advance(n)
+        return outcome, u, self.observe()
+
+    def fail(self, code: int, message: str) -> int:
+        self.lmp.set_logging(True)
+        self.lmp.command(f'print "sandstorm coupled worker: {message}"')
+        if self.ranks.root:
+            print(f"LIGGGHTS worker: {message}", file=sys.stderr, flush=True)
+        self.lmp.close()
         return code
 
-    lmp.file(args.deck)
-    lmp.command("run 0 post no")
-    n0 = lmp.natoms
-    dt = lmp.dt_s
-    k = args.steps_per_exchange
-    if not _ids_one_to_n(ranks, lmp.ids(), n0):
-        return fail(EXIT_INVARIANT, f"particle ids must be 1..{n0} (the deck's data file numbers them so)")
-    setup = ranks.bcast_object(ex.read_setup() if ranks.root else None)
-    scene = scene_from_dict(setup["scene"])
-    mesh = block_mesh(scene)
-    side = ParticleSide(scene, mesh, setup["speed_bound_m_s"], reduce=ranks.allreduce_sum,
-                        combine=ranks.combine_census)
-    concurrent = scene.coupling.schedule == "concurrent"
-    cells = mesh.n_cells
-    every = args.thermo_every or k
-    ck = args.checkpoint_every
-
-    def gas(n: int):
+    def gas(self, n: int):
         """Rank 0 waits for the gas velocity of step n; every rank gets it, or the outcome."""
-        path = ex.to_dem(n)
+        path = self.ex.to_dem(n)
         outcome = GO
-        if ranks.root:
-            with prof.phase("wait"):
-                waited = ex.wait(path, args.timeout, lambda: pid_alive(args.coupler_pid) and not ex.stop_file.exists())
-            outcome = STOP if ex.stop_file.exists() and not path.exists() else OUTCOMES[waited]
-        outcome = ranks.decide(outcome)
+        if self.ranks.root:
+            with self.prof.phase("wait"):
+                waited = self.ex.wait(path, self.args.timeout, lambda: pid_alive(self.args.coupler_pid),
+                                      watch_stop=True)
+            outcome = OUTCOMES[waited]
+        outcome = self.ranks.decide(outcome)
         if outcome != GO:
             return outcome, None
-        with prof.phase("read"):
-            return GO, ranks.bcast_array(ex.read_gas(n, cells) if ranks.root else None, (cells, 3))
+        with self.prof.phase("read"):
+            return GO, self.ranks.bcast_array(self.ex.read_gas(n, self.cells) if self.ranks.root else None,
+                                              (self.cells, 3))
 
-    def ended(outcome: int, n: int) -> int:
+    def ended(self, outcome: int, n: int) -> int:
         if outcome == STOP:
-            lmp.set_logging(True)
-            lmp.command(f'print "sandstorm coupled worker: stop requested after fluid step {n - 1}"')
-            lmp.close()
+            self.lmp.set_logging(True)
+            self.lmp.command(f'print "sandstorm coupled worker: stop requested after fluid step {n - 1}"')
+            self.lmp.close()
             return 0
-        reason = "the coupler process is gone" if outcome == DEAD else f"no gas velocity within {args.timeout:g} s"
-        return fail(EXIT_PEER_GONE, f"{reason} (waiting for {ex.to_dem(n).name})")
+        reason = ("the coupler process is gone" if outcome == DEAD
+                  else f"no gas velocity within {self.args.timeout:g} s")
+        return self.fail(EXIT_PEER_GONE, f"{reason} (waiting for {self.ex.to_dem(n).name})")
 
-    def drag(n: int, u: np.ndarray) -> bool:
+    def drag(self, n: int, u: np.ndarray) -> bool:
         """This rank's particles get the drag of step n; False on every rank if one is not finite."""
-        with prof.phase("drag"):
-            force = side.force(n, u)
-            ok = ranks.all_true(side.forces_finite())
+        with self.prof.phase("drag"):
+            force = self.side.force(n, u)
+            ok = self.ranks.all_true(self.side.forces_finite())
         if ok:
-            with prof.phase("set_force"):
-                lmp.external_force()[:, :] = force
+            with self.prof.phase("set_force"):
+                self.lmp.external_force()[:, :] = force
         return ok
 
-    def advance(n: int) -> None:
-        start = lmp.timestep
-        lmp.set_logging((start + k) // every != start // every)
-        with prof.phase("solve"):
-            lmp.command(f"run {k} pre no post no")
-        if ck >= 0 and (n == args.exchanges or (ck and n % ck == 0)):
-            with prof.phase("restart_file"):
-                lmp.command(f"write_restart {restart_file_name(n)}")
+    def advance(self, n: int) -> None:
+        """The DEM steps of fluid step n (logged on the thermo cadence), and its restart file when due."""
+        start = self.lmp.timestep
+        self.lmp.set_logging((start + self.k) // self.every != start // self.every)
+        with self.prof.phase("solve"):
+            self.lmp.command(f"run {self.k} pre no post no")
+        if self.cadence.checkpoints(n):
+            with self.prof.phase("restart_file"):
+                self.lmp.command(f"write_restart {restart_file_name(n)}")
 
-    def observe() -> tuple:
+    def observe(self) -> tuple:
         """What the reply needs of the state now that needs no gas velocity: the state (read-only
         views of LIGGGHTS' arrays, used before its next run), its census, the drag just received
         per cell, its void fraction."""
-        with prof.phase("particle_side"):
+        with self.prof.phase("particle_side"):
+            lmp = self.lmp
             ids, x, v = lmp.ids(), lmp.per_atom("x", writable=False), lmp.per_atom("v", writable=False)
-            return x, v, side.census(ids, x, v), side.force_cells(), side.voids(x)
+            return x, v, self.side.census(ids, x, v), self.side.force_cells(), self.side.voids(x)
 
-    def reply(n: int, u: np.ndarray, seen: tuple) -> None:
+    def reply(self, n: int, u: np.ndarray, seen: tuple) -> None:
         """The census of the state, the drag just received and the next feed, to the coupler."""
         x, v, census, force_cells, voids = seen
-        with prof.phase("particle_side"):
-            feed = side.prepare(x, v, u, voids)
-        with prof.phase("write"):
-            if ranks.root:
-                ex.write_reply(StepReply(n, feed, force_cells, census), time=lmp.timestep * dt)
-
-    outcome, u = gas(args.first_exchange)
-    if outcome != GO:
-        return ended(outcome, args.first_exchange + 1)
-    reply(args.first_exchange, u, observe())
-    for n in range(args.first_exchange + 1, args.exchanges + 1):
-        if concurrent:  # the drag from the gas velocity the feed was prepared with; the gas solves meanwhile
-            if drag(n, u):
-                advance(n)
-            seen = observe()  # while the gas may still be solving
-            outcome, u = gas(n)
-            if outcome != GO:
-                return ended(outcome, n)
-        else:
-            outcome, u = gas(n)
-            if outcome != GO:
-                return ended(outcome, n)
-            if drag(n, u):
-                advance(n)
-            seen = observe()
-        reply(n, u, seen)
-        prof.steps += 1
-    lmp.set_logging(True)
-    lmp.command(f'print "sandstorm coupled worker: finished {args.exchanges} fluid steps"')
-    lmp.close()
-    return 0
+        with self.prof.phase("particle_side"):
+            feed = self.side.prepare(x, v, u, voids)
+        with self.prof.phase("write"):
+            if self.ranks.root:
+                self.ex.write_reply(StepReply(n, feed, force_cells, census), time=self.lmp.timestep * self.dt)
 
 
 def _ids_one_to_n(ranks: SerialRanks, ids: np.ndarray, n: int) -> bool:

@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import SolverFailed
+from ...rundir.cadence import Cadence
 from ...rundir.layout import RunDir
 from ...scene import Scene
 from . import thermo
-from .cadence import Cadence
 from .engine import SOLVER_LABEL
 from .solver import CHECKPOINT_FILE, ReferenceDem
 
@@ -36,7 +36,7 @@ class ReferencePeer:
         self.run_dir = Path(run_dir)
         self.solver = ReferenceDem(scene)
         self.engine = None
-        self.cadence = Cadence.of(scene)
+        self.cadence = Cadence.dem(scene)
         self.k = scene.coupling.dem_steps_per_fluid_step
         self.timing = {"write_s": 0.0, "wait_s": 0.0, "read_s": 0.0}
 
@@ -73,7 +73,7 @@ class ReferencePeer:
         if self.cadence.thermo(step):
             self._log.write(thermo.line(self.engine, time.perf_counter() - self._t0))
             self._log.flush()
-        if self.cadence.snapshot(step):
+        if self.cadence.outputs(step):
             self.solver.write_snapshot(self.run_dir, self.engine)
 
     def send(self, step: int, force: np.ndarray) -> None:

@@ -2,7 +2,7 @@
 
 ``write_input`` writes ``reference.json`` (the resolved numbers the run uses),
 ``execute`` runs the scene in this process and writes ``log.reference`` (:mod:`.thermo`),
-``post/particles_<step>.vtp`` every output interval from step 0 (:mod:`.cadence`), ``post/contacts_<step>.txt`` when the scene asks for
+``post/particles_<step>.vtp`` every output interval from step 0 (``orchestrator.rundir.cadence``), ``post/contacts_<step>.txt`` when the scene asks for
 contacts; ``read_results`` checks the snapshots and writes ``particles.pvd``. A checkpoint
 (the engine's whole state, ``dem.pkl``) is saved every ``output.checkpoint_interval_s`` and at
 the end; ``execute(..., restore=checkpoint)`` continues from one, bit for bit.
@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Optional
 
 from ...rundir import checkpoint
+from ...rundir.cadence import Cadence
 from ...errors import SolverFailed
 from ...output.contacts import write_contacts
 from ...output.particles import write_particles
@@ -28,7 +29,6 @@ from ...scene import Scene
 from ..base import DemResult, DemSolver, ProgressCallback
 from ..results import collect_results
 from . import thermo
-from .cadence import Cadence
 from .engine import SOLVER_LABEL, SPHERE_INERTIA_FACTOR, ReferenceEngine
 
 INPUT_FILE = "reference.json"
@@ -81,8 +81,7 @@ class ReferenceDem(DemSolver):
         run_dir = Path(run_dir)
         RunDir(run_dir).post.mkdir(parents=True, exist_ok=True)
         total = self.scene.time.steps
-        cadence = Cadence.of(self.scene)
-        ck_every = self.scene.dem_steps_per_checkpoint
+        cadence = Cadence.dem(self.scene)
         log_path = RunDir(run_dir).log(self.name)
         t0 = time.perf_counter()
         with open(log_path, "w", buffering=1) as log:
@@ -94,15 +93,15 @@ class ReferenceDem(DemSolver):
                 if restore is None:
                     log.write(thermo.line(eng, time.perf_counter() - t0))
                     self.write_snapshot(run_dir, eng)
-                report_every = max(1, min(cadence.thermo_every, cadence.dump_every, max(total // 200, 1)))
-                for stop in cadence.stops(start, total, report_every, *([ck_every] if ck_every else [])):
+                report_every = max(1, min(cadence.thermo_every, cadence.output_every, max(total // 200, 1)))
+                for stop in cadence.stops(start, total, report_every, cadence.checkpoint_every):
                     eng.step(stop - eng.step_count)
                     if cadence.thermo(stop) or stop == total:
                         eng.check()
                         log.write(thermo.line(eng, time.perf_counter() - t0))
-                    if cadence.snapshot(stop):
+                    if cadence.outputs(stop):
                         self.write_snapshot(run_dir, eng)
-                    if stop == total or (ck_every and stop % ck_every == 0):
+                    if cadence.checkpoints(stop):
                         self.save_checkpoint(run_dir, eng)
                     if progress:
                         progress(stop, total)
