@@ -1,9 +1,14 @@
 #!/usr/bin/env bash
-# Build the project's OpenFOAM application `sandFoam` (openfoam/sandFoam) with wmake.
+# Build the project's OpenFOAM code with wmake: the library of the bed closures
+# `libsandTurbulenceModels` (openfoam/sandTurbulenceModels) and the application
+# `sandFoam` (openfoam/sandFoam), which is linked with it.
 #
-# Idempotent and cached: the binary goes to $CACHE/bin/sandFoam together with a
-# stamp holding the sha256 of the application source; when the stamp matches,
-# this script exits at once.
+# Idempotent and cached: the library goes to $CACHE/lib, the binary to $CACHE/bin
+# (it finds the library in ../lib), with a stamp $CACHE/bin/sandFoam.sha256 holding
+# the sha256 of both source trees; when the stamp matches and both are there, this
+# script exits at once. A stock OpenFOAM solver loads the library with
+# `libs ("libsandTurbulenceModels.so");` in controlDict and $CACHE/lib on
+# LD_LIBRARY_PATH (orchestrator/gas/profile.py sets it).
 #
 # Two ways to build:
 #   * a full OpenFOAM is sourced (WM_PROJECT_DIR set and wmake on PATH):
@@ -11,7 +16,7 @@
 #   * otherwise (Debian packages `openfoam`/`libopenfoam` v1912, which ship no
 #     headers and no wmake): fetch Debian's own source package of the same
 #     version, build wmake from it, link the include trees (wmakeLnInclude) and
-#     build the application against the installed /usr/lib/lib*.so.
+#     build against the installed /usr/lib/lib*.so.
 #
 # Output is a line or two of "[setup] ..."; the full log is $CACHE/build-openfoam-app.log.
 # Environment: XDG_CACHE_HOME (cache root), SANDSTORM_BUILD_JOBS (default 1),
@@ -21,9 +26,12 @@ set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
 ROOT=$(cd "$HERE/.." && pwd)
 APP_SRC="$ROOT/openfoam/sandFoam"
+CLOSURES_SRC="$ROOT/openfoam/sandTurbulenceModels"
 CACHE="${XDG_CACHE_HOME:-$HOME/.cache}/sandstorm"
 BIN_DIR="$CACHE/bin"
 BIN="$BIN_DIR/sandFoam"
+LIB_DIR="$CACHE/lib"
+LIBRARY="$LIB_DIR/libsandTurbulenceModels.so"
 STAMP="$BIN_DIR/sandFoam.sha256"
 LOG="$CACHE/build-openfoam-app.log"
 SRC_CACHE="$CACHE/openfoam-src"
@@ -35,25 +43,37 @@ if [ ! -d "$APP_SRC" ]; then
   say "no OpenFOAM application source at openfoam/sandFoam; nothing to build"
   exit 0
 fi
+[ -d "$CLOSURES_SRC" ] || { say "openfoam/sandTurbulenceModels is missing: sandFoam cannot be built without it"; exit 1; }
 
-# sha256 over the names and contents of every source file of the application.
-app_hash() {
-  (cd "$APP_SRC" && find . -type f \( -name '*.C' -o -name '*.H' -o -path './Make/files' -o -path './Make/options' \) \
+# sha256 over the names and contents of every source file of one tree
+# (orchestrator/gas/profile.py: app_source_hash)
+tree_hash() {
+  (cd "$1" && find . -type f \( -name '*.C' -o -name '*.H' -o -path './Make/files' -o -path './Make/options' \) \
       -print | LC_ALL=C sort | while read -r f; do printf '%s\n' "$f"; cat "$f"; done) | sha256sum | cut -d' ' -f1
 }
-WANT=$(app_hash)
+# the stamp: both trees, the library first (orchestrator/gas/profile.py: source_hash)
+source_hash() {
+  printf 'sandTurbulenceModels %s\nsandFoam %s\n' "$(tree_hash "$CLOSURES_SRC")" "$(tree_hash "$APP_SRC")" \
+    | sha256sum | cut -d' ' -f1
+}
+WANT=$(source_hash)
 
-if [ "${SANDSTORM_FORCE_BUILD:-0}" != 1 ] && [ -x "$BIN" ] && [ "$(cat "$STAMP" 2>/dev/null)" = "$WANT" ]; then
+up_to_date() {
+  [ "${SANDSTORM_FORCE_BUILD:-0}" != 1 ] && [ -x "$BIN" ] && [ -f "$LIBRARY" ] \
+    && [ "$(cat "$STAMP" 2>/dev/null)" = "$WANT" ]
+}
+
+if up_to_date; then
   exit 0
 fi
 
-mkdir -p "$CACHE" "$BIN_DIR"
+mkdir -p "$CACHE" "$BIN_DIR" "$LIB_DIR"
 # One build at a time (setup.sh may run from several shells at once); a second
 # caller waits here and then finds the stamp up to date.
 if command -v flock >/dev/null 2>&1; then
   exec 9> "$CACHE/build.lock"
   flock 9
-  if [ "${SANDSTORM_FORCE_BUILD:-0}" != 1 ] && [ -x "$BIN" ] && [ "$(cat "$STAMP" 2>/dev/null)" = "$WANT" ]; then
+  if up_to_date; then
     exit 0
   fi
 fi
@@ -61,7 +81,7 @@ fi
 START=$(date +%s)
 
 fail() {
-  say "building sandFoam failed: $*"
+  say "building libsandTurbulenceModels and sandFoam failed: $*"
   say "last 30 lines of $LOG:"
   tail -n 30 "$LOG" | sed 's/^/    /'
   exit 1
@@ -196,46 +216,58 @@ source_openfoam() {
 }
 
 # ---------------------------------------------------------------------------
-# Build
+# Build: the library, then the application linked with it
 # ---------------------------------------------------------------------------
 mkdir -p "$CACHE/build"
 BUILD_ROOT=$(mktemp -d "$CACHE/build/sandFoam.XXXXXX")
 trap 'rm -rf "$BUILD_ROOT"' EXIT
-BUILD_DIR="$BUILD_ROOT/sandFoam"
-mkdir -p "$BUILD_DIR"
-cp -R "$APP_SRC/." "$BUILD_DIR/"
-rm -rf "$BUILD_DIR"/Make/linux* "$BUILD_DIR"/lnInclude
+for tree in "$CLOSURES_SRC" "$APP_SRC"; do
+  dest="$BUILD_ROOT/$(basename "$tree")"
+  mkdir -p "$dest"
+  cp -R "$tree/." "$dest/"
+  rm -rf "$dest"/Make/linux* "$dest"/lnInclude
+done
 BIN_TMP="$BUILD_ROOT/bin"
-mkdir -p "$BIN_TMP"
+LIB_TMP="$BUILD_ROOT/lib"
+mkdir -p "$BIN_TMP" "$LIB_TMP"
+
+# wmake in both trees; the caller has set up the OpenFOAM environment
+wmake_both() {
+  export SANDSTORM_FOAM_BIN="$BIN_TMP"
+  export SANDSTORM_FOAM_LIB="$LIB_TMP"
+  command -v wmake
+  (cd "$BUILD_ROOT/sandTurbulenceModels" && wmake -j "$JOBS" libso)
+  [ -f "$LIB_TMP/libsandTurbulenceModels.so" ] || { echo "no $LIB_TMP/libsandTurbulenceModels.so"; exit 1; }
+  (cd "$BUILD_ROOT/sandFoam" && wmake -j "$JOBS")
+}
 
 if [ -n "${WM_PROJECT_DIR:-}" ] && command -v wmake >/dev/null 2>&1 && [ -d "${WM_PROJECT_DIR}/src/OpenFOAM" ]; then
   MODE="the sourced OpenFOAM at $WM_PROJECT_DIR"
-  say "building sandFoam against $MODE"
-  (
-    export SANDSTORM_FOAM_BIN="$BIN_TMP"
-    cd "$BUILD_DIR" && wmake -j "$JOBS"
-  ) >> "$LOG" 2>&1 || fail "wmake"
+  say "building libsandTurbulenceModels and sandFoam against $MODE"
+  ( set -e; wmake_both ) >> "$LOG" 2>&1 || fail "wmake"
 else
   command -v dpkg-query >/dev/null 2>&1 || fail "no wmake on PATH and this is not a Debian system: source a full OpenFOAM v1912 first"
   prepare_debian_tree
   MODE="Debian's OpenFOAM $(debian_version) (/usr/lib)"
-  say "building sandFoam against $MODE"
+  say "building libsandTurbulenceModels and sandFoam against $MODE"
   (
     set +eu
     source_openfoam "$TREE"
     set -e
     # link against the installed Debian libraries
     export FOAM_LIBBIN=/usr/lib
-    export FOAM_USER_LIBBIN="$BIN_TMP"
-    export SANDSTORM_FOAM_BIN="$BIN_TMP"
-    command -v wmake
-    cd "$BUILD_DIR" && wmake -j "$JOBS"
+    export FOAM_USER_LIBBIN="$LIB_TMP"
+    wmake_both
   ) >> "$LOG" 2>&1 || fail "wmake"
 fi
 
+[ -f "$LIB_TMP/libsandTurbulenceModels.so" ] || fail "wmake finished but $LIB_TMP/libsandTurbulenceModels.so was not produced"
 [ -x "$BIN_TMP/sandFoam" ] || fail "wmake finished but $BIN_TMP/sandFoam was not produced"
+# the library first: a binary in place never lacks the library it was linked with
+mv -f "$LIB_TMP/libsandTurbulenceModels.so" "$LIBRARY.new"
+mv -f "$LIBRARY.new" "$LIBRARY"
 mv -f "$BIN_TMP/sandFoam" "$BIN.new"
 mv -f "$BIN.new" "$BIN"
 printf '%s\n' "$WANT" > "$STAMP.new"
 mv -f "$STAMP.new" "$STAMP"
-say "built sandFoam in $(( $(date +%s) - START )) s -> $BIN"
+say "built sandFoam in $(( $(date +%s) - START )) s -> $BIN (closures: $LIBRARY)"

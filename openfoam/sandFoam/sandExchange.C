@@ -353,84 +353,73 @@ WaitResult waitForFile
     const std::string& stopPath,
     double timeoutSeconds,
     long peerPid,
+    Pause pause,
     Doorbell& bell
 )
 {
-    if (bell.isOpen())
-    {
-        if (fileExists(path))
-        {
-            bell.drain();  // the ring of this record, if it came before we looked
-            return waitReady;
-        }
-        const double start = now();
-        double lastPeerCheck = start;
-        for (;;)
-        {
-            const double left = std::max(0.0, start + timeoutSeconds - now());
-            const double rungAt = bell.wait(std::min(0.05, left));
-            if (fileExists(path))
-            {
-                bell.woke(rungAt);
-                return waitReady;
-            }
-            if (fileExists(stopPath))
-            {
-                return fileExists(path) ? waitReady : waitStop;
-            }
-            const double t = now();
-            if (t - lastPeerCheck > 0.05)
-            {
-                lastPeerCheck = t;
-                if (!processAlive(peerPid))
-                {
-                    return waitPeerGone;
-                }
-            }
-            if (t - start > timeoutSeconds)
-            {
-                return waitTimeout;
-            }
-        }
-    }
+    const double peerEvery = 0.05;      // s between two looks at the peer
+    const long pollMinNs = 5000;        // 5 us, doubled up to 0.2 ms
+    const long pollMaxNs = 200000;
 
+    const bool onBell = pause == Pause::doorbell && bell.isOpen();
     const double start = now();
     double lastPeerCheck = start;
-    long sleepNs = 5000;              // 5 us, doubled up to 0.2 ms
-    const long maxSleepNs = 200000;
+    long sleepNs = pollMinNs;
+    bool paused = false;
+    double rungAt = std::numeric_limits<double>::quiet_NaN();
 
+    // the looks in the protocol's order: record, stop, peer, time-out
     for (;;)
     {
         if (fileExists(path))
         {
+            if (onBell && paused)
+            {
+                bell.woke(rungAt);
+            }
+            else if (onBell)
+            {
+                bell.drain();  // the ring of this record, if it came before we looked
+            }
             return waitReady;
         }
         if (fileExists(stopPath))
         {
-            // the coupler may have written the input and then the stop
-            return fileExists(path) ? waitReady : waitStop;
+            return waitStop;
         }
         const double t = now();
-        if (t - lastPeerCheck > 0.05)
+        if (t - lastPeerCheck > peerEvery)
         {
             lastPeerCheck = t;
             if (!processAlive(peerPid))
             {
-                return waitPeerGone;
+                // the peer may have written its last record (or the stop) and then died
+                if (fileExists(path))
+                {
+                    return waitReady;
+                }
+                return fileExists(stopPath) ? waitStop : waitPeerGone;
             }
         }
         if (t - start > timeoutSeconds)
         {
             return waitTimeout;
         }
-        timespec ts;
-        ts.tv_sec = 0;
-        ts.tv_nsec = sleepNs;
-        nanosleep(&ts, nullptr);
-        if (sleepNs < maxSleepNs)
+
+        const double left = std::max(0.0, start + timeoutSeconds - t);
+        if (onBell)
         {
-            sleepNs = std::min(2*sleepNs, maxSleepNs);
+            rungAt = bell.wait(std::min(peerEvery, left));
         }
+        else
+        {
+            timespec ts;
+            ts.tv_sec = 0;
+            ts.tv_nsec = long(std::min(double(sleepNs), std::ceil(1e9*left)));
+            nanosleep(&ts, nullptr);
+            sleepNs = std::min(2*sleepNs, pollMaxNs);
+        }
+        paused = true;
     }
 }
 

@@ -142,15 +142,25 @@ public:
     double latencyMax() const { return latencyMax_; }
 };
 
-//- Wait for a file: on the doorbell when it is open, else with a bounded
-//  poll-and-sleep loop. Returns as soon as the file or the stop file exists,
-//  when the peer process (pid > 0) is gone, or after timeoutSeconds.
+//- How a wait passes the time between two looks
+enum class Pause
+{
+    doorbell,   //!< block on the reader's bell, at most 50 ms at a time
+    poll        //!< sleep, 5 us doubling up to 0.2 ms
+};
+
+//- Wait for the record at path, or the stop file, with the peer (pid > 0)
+//  alive, at most timeoutSeconds. What it looks at on every wake-up, and in
+//  which order, is the protocol's "wait loop" (docs/exchange-protocol.md).
+//  Between wake-ups it pauses as told; Pause::doorbell on a bell that is not
+//  open polls.
 WaitResult waitForFile
 (
     const std::string& path,
     const std::string& stopPath,
     double timeoutSeconds,
     long peerPid,
+    Pause pause,
     Doorbell& bell
 );
 

@@ -1,8 +1,13 @@
-"""Where the OpenFOAM side lives: the sandFoam binary, the stock tools, their environment.
+"""Where the OpenFOAM side lives: the sandFoam binary, the library of the bed closures, the
+stock tools, their environment.
 
 The profile is separate from the solver (ASE-style): the same GasSolver runs
 against Debian's OpenFOAM v1912 (``WM_PROJECT_DIR=/usr/share/openfoam``) or a
-user's own sourced installation.
+user's own sourced installation. The build script installs sandFoam in
+``<cache>/bin`` and the closures' library ``libsandTurbulenceModels.so`` in
+``<cache>/lib``; every program of the profile gets that directory on
+``LD_LIBRARY_PATH``, so a stock solver loads the closures with
+``libs ("libsandTurbulenceModels.so");`` in its controlDict.
 """
 
 from __future__ import annotations
@@ -22,6 +27,8 @@ from ..errors import SetupError
 
 DEBIAN_PROJECT_DIR = Path("/usr/share/openfoam")
 BUILD_SCRIPT = "scripts/build-openfoam-app.sh"
+CLOSURE_LIBRARY = "libsandTurbulenceModels.so"
+"""the library of the bed closures (openfoam/sandTurbulenceModels), beside sandFoam's bin/ in lib/"""
 
 
 GAS_LAUNCHER_ENV = "SANDSTORM_GAS_LAUNCHER"
@@ -39,14 +46,24 @@ def cache_dir() -> Path:
     return Path(base) / "sandstorm"
 
 
-def app_source_dir() -> Optional[Path]:
-    """openfoam/sandFoam of a source checkout, or None in an installed package."""
-    src = Path(__file__).resolve().parents[2] / "openfoam" / "sandFoam"
+def _checkout_tree(name: str) -> Optional[Path]:
+    src = Path(__file__).resolve().parents[2] / "openfoam" / name
     return src if src.is_dir() else None
 
 
+def app_source_dir() -> Optional[Path]:
+    """openfoam/sandFoam of a source checkout, or None in an installed package."""
+    return _checkout_tree("sandFoam")
+
+
+def library_source_dir() -> Optional[Path]:
+    """openfoam/sandTurbulenceModels (the closures' library) of a source checkout, or None."""
+    return _checkout_tree("sandTurbulenceModels")
+
+
 def app_source_hash(src: Path) -> str:
-    """The sha256 the build script stores in its stamp (same files, same order, same bytes)."""
+    """The sha256 of one source tree, as the build script's ``tree_hash`` (same files, same
+    order, same bytes)."""
     names = []
     for p in src.rglob("*"):
         if not p.is_file():
@@ -61,6 +78,22 @@ def app_source_hash(src: Path) -> str:
     return h.hexdigest()
 
 
+def source_hash(library_src: Path, app_src: Path) -> str:
+    """The build script's stamp (``source_hash``): both trees, the library first."""
+    text = f"sandTurbulenceModels {app_source_hash(library_src)}\nsandFoam {app_source_hash(app_src)}\n"
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def library_dir(sandfoam: Path) -> Optional[Path]:
+    """The directory of the closures' library: the lib/ beside the binary's bin/, else the
+    cache's lib/; None when neither has it (a sandFoam of a user's own OpenFOAM, whose
+    library is on its FOAM_USER_LIBBIN)."""
+    for d in (Path(sandfoam).resolve().parent.parent / "lib", cache_dir() / "lib"):
+        if (d / CLOSURE_LIBRARY).is_file():
+            return d
+    return None
+
+
 def _find_sandfoam() -> Path:
     explicit = os.environ.get("SANDSTORM_SANDFOAM")
     if explicit:
@@ -70,11 +103,17 @@ def _find_sandfoam() -> Path:
         raise SetupError(f"SANDSTORM_SANDFOAM = {explicit} is not an executable file")
     built = cache_dir() / "bin" / "sandFoam"
     if built.is_file() and os.access(built, os.X_OK):
-        src = app_source_dir()
-        stamp = built.with_name("sandFoam.sha256")
-        if src is not None and stamp.is_file() and stamp.read_text().strip() != app_source_hash(src):
+        if not (cache_dir() / "lib" / CLOSURE_LIBRARY).is_file():
             raise SetupError(
-                f"{built} is older than the source in openfoam/sandFoam: run {BUILD_SCRIPT} (or scripts/setup.sh)"
+                f"{built} has no {CLOSURE_LIBRARY} in {cache_dir() / 'lib'}: run {BUILD_SCRIPT} (or scripts/setup.sh)"
+            )
+        app, lib = app_source_dir(), library_source_dir()
+        stamp = built.with_name("sandFoam.sha256")
+        checkable = app is not None and lib is not None and stamp.is_file()
+        if checkable and stamp.read_text().strip() != source_hash(lib, app):
+            raise SetupError(
+                f"{built} is older than the source in openfoam/sandFoam or openfoam/sandTurbulenceModels:"
+                f" run {BUILD_SCRIPT} (or scripts/setup.sh)"
             )
         return built
     on_path = shutil.which("sandFoam")
@@ -107,6 +146,8 @@ class OpenFOAMProfile:
     tool_dirs: tuple[Path, ...] = ()
     mpi_launcher: tuple[str, ...] = ("mpirun",)
     extra_env: dict = field(default_factory=dict)
+    library_dirs: tuple[Path, ...] = ()
+    """put first on LD_LIBRARY_PATH: where libsandTurbulenceModels.so is"""
 
     @classmethod
     def detect(cls) -> "OpenFOAMProfile":
@@ -118,13 +159,18 @@ class OpenFOAMProfile:
             if os.environ.get(var):
                 dirs.append(Path(os.environ[var]))
         launcher = shutil.which("mpirun") or shutil.which("mpiexec") or "mpirun"
-        return cls(sandfoam=sandfoam, project_dir=project, tool_dirs=tuple(dirs), mpi_launcher=(launcher,))
+        lib = library_dir(sandfoam)
+        return cls(sandfoam=sandfoam, project_dir=project, tool_dirs=tuple(dirs), mpi_launcher=(launcher,),
+                   library_dirs=(lib,) if lib is not None else ())
 
     def env(self) -> dict[str, str]:
         """The environment every OpenFOAM program of this profile needs."""
         env = dict(os.environ)
         env["WM_PROJECT_DIR"] = str(self.project_dir)
         env.setdefault("OMPI_MCA_rmaps_base_oversubscribe", "1")  # a coupled run has more ranks than cores
+        if self.library_dirs:
+            given = [d for d in env.get("LD_LIBRARY_PATH", "").split(os.pathsep) if d]
+            env["LD_LIBRARY_PATH"] = os.pathsep.join([*map(str, self.library_dirs), *given])
         env.update(self.extra_env)
         return env
 

@@ -1,5 +1,5 @@
 /*---------------------------------------------------------------------------*\
-    sandFoam -- part of the sandstorm CFD-DEM orchestrator (GPL-3.0-or-later)
+    sandTurbulenceModels -- part of the sandstorm CFD-DEM orchestrator (GPL-3.0-or-later)
 
 Class
     Foam::RASModels::twoPhaseKEpsilon
@@ -30,6 +30,11 @@ Description
     l <= kappa (y - y_bed) of near-wall length-scale corrections, with the
     bed's surface found by the air itself; in a log layer
     Cmu^(1/4) sqrt(k) = u* and the cap is the log law's kappa u* (y - y_bed).
+
+    The particles enter through sandFoam's registered fields alpha and Ksl.
+    Under a solver without them (a stock one, which loads the model from
+    libsandTurbulenceModels) there are no particles: no damping (the standard
+    k-epsilon with the limiter), said once in the log.
 
     Coefficients (RAS dictionary twoPhaseKEpsilonCoeffs): those of kEpsilon
     and B, C3eps, rhoSolid, rhoFluid, kappa, Rc.
@@ -62,12 +67,13 @@ class twoPhaseKEpsilon
 
         bedColumns columns_;
 
+        //- The no-particle default of a solver without alpha and Ksl was announced
+        mutable bool noParticlesNoted_;
+
     // Private member functions
 
         //- The damping rate 2 Ksl (1 - t_mf) / alpha (1/s)
         tmp<volScalarField::Internal> dampingRate() const;
-
-        const volScalarField& field(const word& name) const;
 
         twoPhaseKEpsilon(const twoPhaseKEpsilon&) = delete;
         void operator=(const twoPhaseKEpsilon&) = delete;

@@ -1,5 +1,5 @@
 /*---------------------------------------------------------------------------*\
-    sandFoam -- part of the sandstorm CFD-DEM orchestrator (GPL-3.0-or-later)
+    sandTurbulenceModels -- part of the sandstorm CFD-DEM orchestrator (GPL-3.0-or-later)
 
 Class
     Foam::bedColumns

@@ -1,5 +1,5 @@
 /*---------------------------------------------------------------------------*\
-    sandFoam -- part of the sandstorm CFD-DEM orchestrator (GPL-3.0-or-later)
+    sandTurbulenceModels -- part of the sandstorm CFD-DEM orchestrator (GPL-3.0-or-later)
 
 Class
     Foam::RASModels::bedMixingLength
@@ -15,6 +15,11 @@ Description
       airVelocity (Duran, Andreotti & Claudin 2012, Phys. Fluids 24, 103306):
           dl/dy = kappa (1 - exp(-sqrt(|U| l / (Rc nu)))),  l(0) = 0, Rc = 7
     The column structure is built once from the mesh (bedColumns).
+
+    The gas fraction is sandFoam's registered field alpha. Under a solver that
+    has none (a stock one, which loads the model from libsandTurbulenceModels)
+    the solidFraction form takes clear air, alpha = 1, and says so once in the
+    log: l = kappa y, Prandtl's length over a smooth wall.
 
     k and epsilon are not solved; for the exchange and the statistics they are
     the local-equilibrium values of the shear: k = nu_t |S| / sqrt(Cmu),
@@ -50,6 +55,9 @@ class bedMixingLength
         scalar Cmu_;
 
         bedColumns columns_;
+
+        //- The clear-air default of a solver without alpha was announced
+        bool warnedClearAir_;
 
         volScalarField mixingLength_;
 

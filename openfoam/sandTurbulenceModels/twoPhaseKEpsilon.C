@@ -1,5 +1,5 @@
 /*---------------------------------------------------------------------------*\
-    sandFoam -- part of the sandstorm CFD-DEM orchestrator (GPL-3.0-or-later)
+    sandTurbulenceModels -- part of the sandstorm CFD-DEM orchestrator (GPL-3.0-or-later)
 \*---------------------------------------------------------------------------*/
 
 #include "twoPhaseKEpsilon.H"
@@ -45,7 +45,8 @@ twoPhaseKEpsilon<BasicTurbulenceModel>::twoPhaseKEpsilon
     ),
     kappa_(this->coeffDict_.template lookupOrDefault<scalar>("kappa", 0.41)),
     Rc_(this->coeffDict_.template lookupOrDefault<scalar>("Rc", 7.0)),
-    columns_(this->mesh_)
+    columns_(this->mesh_),
+    noParticlesNoted_(false)
 {
     if (type == typeName)
     {
@@ -55,34 +56,9 @@ twoPhaseKEpsilon<BasicTurbulenceModel>::twoPhaseKEpsilon
 
 
 template<class BasicTurbulenceModel>
-const volScalarField& twoPhaseKEpsilon<BasicTurbulenceModel>::field
-(
-    const word& name
-) const
-{
-    if (!this->mesh_.template foundObject<volScalarField>(name))
-    {
-        FatalErrorInFunction
-            << "twoPhaseKEpsilon needs the field " << name
-            << " of sandFoam (gas fraction alpha, drag coefficient Ksl)"
-            << exit(FatalError);
-    }
-    return this->mesh_.template lookupObject<volScalarField>(name);
-}
-
-
-template<class BasicTurbulenceModel>
 tmp<volScalarField::Internal>
 twoPhaseKEpsilon<BasicTurbulenceModel>::dampingRate() const
 {
-    const scalarField& alpha = field("alpha").primitiveField();
-    const scalarField& Ksl = field("Ksl").primitiveField();
-    const scalarField& k = this->k_.primitiveField();
-    const scalarField& eps = this->epsilon_.primitiveField();
-    const scalar B = B_.value();
-    const scalar rs = rhoSolid_.value();
-    const scalar rf = rhoFluid_.value();
-
     tmp<volScalarField::Internal> trate
     (
         new volScalarField::Internal
@@ -97,6 +73,29 @@ twoPhaseKEpsilon<BasicTurbulenceModel>::dampingRate() const
             dimensionedScalar(dimless/dimTime, Zero)
         )
     );
+    const volScalarField* alphaPtr =
+        this->mesh_.template cfindObject<volScalarField>("alpha");
+    const volScalarField* KslPtr =
+        this->mesh_.template cfindObject<volScalarField>("Ksl");
+    if (!alphaPtr || !KslPtr)
+    {
+        if (!noParticlesNoted_)
+        {
+            Info<< "twoPhaseKEpsilon: no fields alpha and Ksl (the solver is"
+                << " not sandFoam): no particles, no drag damping" << endl;
+            noParticlesNoted_ = true;
+        }
+        return trate;
+    }
+
+    const scalarField& alpha = alphaPtr->primitiveField();
+    const scalarField& Ksl = KslPtr->primitiveField();
+    const scalarField& k = this->k_.primitiveField();
+    const scalarField& eps = this->epsilon_.primitiveField();
+    const scalar B = B_.value();
+    const scalar rs = rhoSolid_.value();
+    const scalar rf = rhoFluid_.value();
+
     scalarField& rate = trate.ref().field();
     forAll(rate, i)
     {

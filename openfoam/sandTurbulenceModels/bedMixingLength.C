@@ -1,5 +1,5 @@
 /*---------------------------------------------------------------------------*\
-    sandFoam -- part of the sandstorm CFD-DEM orchestrator (GPL-3.0-or-later)
+    sandTurbulenceModels -- part of the sandstorm CFD-DEM orchestrator (GPL-3.0-or-later)
 \*---------------------------------------------------------------------------*/
 
 #include "bedMixingLength.H"
@@ -34,6 +34,7 @@ bedMixingLength<BasicTurbulenceModel>::bedMixingLength
     Rc_(this->coeffDict_.template lookupOrDefault<scalar>("Rc", 7.0)),
     Cmu_(this->coeffDict_.template lookupOrDefault<scalar>("Cmu", 0.09)),
     columns_(this->mesh_),
+    warnedClearAir_(false),
     mixingLength_
     (
         IOobject
@@ -75,15 +76,25 @@ void bedMixingLength<BasicTurbulenceModel>::correctNut()
     scalarField& l = mixingLength_.primitiveFieldRef();
     if (form_ == "solidFraction")
     {
-        if (!this->mesh_.template foundObject<volScalarField>("alpha"))
+        const volScalarField* alpha =
+            this->mesh_.template cfindObject<volScalarField>("alpha");
+        if (alpha)
         {
-            FatalErrorInFunction
-                << "bedMixingLength (solidFraction) needs the gas fraction"
-                << " field alpha of sandFoam" << exit(FatalError);
+            l = columns_.clearLength(alpha->primitiveField(), kappa_, phiMax_);
         }
-        const volScalarField& alpha =
-            this->mesh_.template lookupObject<volScalarField>("alpha");
-        l = columns_.clearLength(alpha.primitiveField(), kappa_, phiMax_);
+        else
+        {
+            if (!warnedClearAir_)
+            {
+                Info<< "bedMixingLength: no gas fraction field alpha (the"
+                    << " solver is not sandFoam): clear air, alpha = 1" << endl;
+                warnedClearAir_ = true;
+            }
+            l = columns_.clearLength
+            (
+                scalarField(this->mesh_.nCells(), 1.0), kappa_, phiMax_
+            );
+        }
     }
     else
     {
