@@ -1,4 +1,4 @@
-// Volume-averaged momentum equation (PHYSICS.md section 2), per unit mixture
+// Volume-averaged momentum equation (docs/physics.md, the gas), per unit mixture
 // volume, divided by rho_f:
 //
 //   ddt(alpha, U) + div(alphaPhi, U)

@@ -6,7 +6,7 @@ Application
 
 Description
     Transient incompressible solver of the volume-averaged gas equations of
-    unresolved CFD-DEM (PHYSICS.md section 2), PIMPLE/PISO, laminar or RAS
+    unresolved CFD-DEM (docs/physics.md, the gas), PIMPLE/PISO, laminar or RAS
     turbulence (standard k-epsilon from the v1912 turbulence library), with a
     semi-implicit drag: per cell an implicit coefficient Ksl (1/s, the sink
     -Ksl U is taken with fvm::Sp) plus an explicit source Sdrag (m/s2), and the
@@ -34,7 +34,7 @@ Description
         stop, fail) with all ranks (masterDecision). The records are those of a
         serial run.
     Time directories are written at the controlDict interval in both modes.
-    At the end of a coupled run it writes <case>/profile.sandFoam.json: where
+    At the end of a coupled run it writes <case>/timings.sandFoam.json: where
     its steps went (waiting, reading, setting the fields, solving, writing).
     The protocol is documented in docs/exchange-protocol.md.
 
@@ -64,7 +64,7 @@ Description
 #include "masterDecision.H"
 #include "processorPatches.H"
 #include "exchangeRows.H"
-#include "couplingProfile.H"
+#include "couplingTimings.H"
 
 #include <cstdio>
 #include <fstream>
@@ -228,7 +228,7 @@ int main(int argc, char *argv[])
             // the master's timers: it waits for the coupler, the others for it
             writeCouplingProfile
             (
-                runTime.globalPath()/"profile.sandFoam.json", timers, inbox
+                runTime.globalPath()/"timings.sandFoam.json", timers, inbox
             );
         }
     }

@@ -43,7 +43,7 @@ from typing import Callable, Iterator
 
 from ..run.coupled import run_coupled
 from ..dem.liggghts.runner import LiggghtsSolver
-from ..runtime.exchange.profile import read_profile
+from ..runtime.exchange.timings import read_timings
 from ..scene import Scene, load_scene
 from .dem_step import under_wind_s
 from .scenes import seed_sized, with_sections
@@ -132,7 +132,7 @@ def coupled_loop(scene: Scene, work: Path, steps: int, dem: str = "liggghts") ->
     run.mkdir(parents=True, exist_ok=True)
     r = run_coupled(scene, run, dem, max_fluid_steps=steps)
     t = r.timing
-    profiles = {name: read_profile(where, name) for name, where in
+    profiles = {name: read_timings(where, name) for name, where in
                 (("coupler", run), ("liggghts", run), ("sandFoam", run / "gas"))}
     return {"loop_s": t.prepare_s + t.gas_s + t.dem_s + t.bookkeeping_s, "prepare_s": t.prepare_s + t.bookkeeping_s,
             "gas_s": t.gas_s, "dem_s": t.dem_s, "profiles": profiles}

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..rundir import checkpoint
 from ..run.coupled import run_coupled
-from ..runtime.exchange.profile import read_profile
+from ..runtime.exchange.timings import read_timings
 from ..gas.case import case_options
 from ..gas.foamio import read_internal_field, time_dirs
 from ..gas.solver import GasSolver
@@ -73,7 +73,7 @@ def continue_at(scene: Scene, spun: Path, run: Path, tolerance: float, end_s: fl
     steps = result.fluid_steps - info.step
     iterations, continuity = log_counts(gas.log_file.read_text())
     last = time_dirs(GasSolver.case_dir(run))[-1][1]
-    profile = read_profile(GasSolver.case_dir(run), "sandFoam") or {"phases": {}}
+    profile = read_timings(GasSolver.case_dir(run), "sandFoam") or {"phases": {}}
     solve = profile["phases"].get("solve", {}).get("wall_s", float("nan"))
     q = result.transport[result.transport[:, 0] > info.time_s + 1e-12]
     u = read_internal_field(last / "U", gas.n_cells)

@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 from ..run.coupled import run_coupled
-from ..runtime.exchange.profile import read_profile
+from ..runtime.exchange.timings import read_timings
 from ..scene import Scene, load_scene
 from .scenes import seed_sized
 
@@ -54,8 +54,8 @@ def measure(scene: Scene, work: Path, steps: int, dem_ranks: int, gas_ranks: int
     r = run_coupled(scene, run, "liggghts", max_fluid_steps=steps, dem_ranks=dem_ranks, **kwargs)
     t = r.timing
     n = max(t.fluid_steps, 1)
-    profiles = {"coupler": read_profile(run, "coupler"), "liggghts": read_profile(run, "liggghts"),
-                "sandFoam": read_profile(run / "gas", "sandFoam")}
+    profiles = {"coupler": read_timings(run, "coupler"), "liggghts": read_timings(run, "liggghts"),
+                "sandFoam": read_timings(run / "gas", "sandFoam")}
     parts = {}
     for part, phases in PARTS.items():
         parts[part] = 1e3 * sum(((profiles.get(p) or {}).get("phases", {}).get(ph, {}).get("wall_s", 0.0))

@@ -55,7 +55,7 @@ import numpy as np
 from ..rundir import checkpoint
 from ..rundir.cadence import Cadence
 from ..errors import SandstormError, SolverFailed
-from ..runtime.exchange.profile import StepProfile
+from ..runtime.exchange.timings import StepTimings
 from ..runtime.heap import keep_freed_memory
 from ..output.incomplete import aside_note, set_aside_incomplete
 from ..rundir.layout import RunDir, write_atomic
@@ -175,7 +175,7 @@ def couple(scene: Scene, run_dir: Path, mesh, gas: GasPort, peer: ParticlePort, 
     transport = state.transport()
     _write_transport(run_dir, transport)
     loop.timing.extra = {"gas_exchange": _gas_timing(gas), "dem_exchange": dict(peer.timing)}
-    coupler_profile(loop.timing).write(run_dir)
+    coupler_timings(loop.timing).write(run_dir)
     return CoupledResult(
         run_dir=run_dir,
         dem=dem,
@@ -351,10 +351,10 @@ def in_plane(u_cells: np.ndarray, two_d: bool) -> np.ndarray:
     return out
 
 
-def coupler_profile(timing: CouplingTiming) -> StepProfile:
-    """The coupler's side of the step profile (docs/coupling-speed.md): its own work, and the
+def coupler_timings(timing: CouplingTiming) -> StepTimings:
+    """The coupler's side of the step timings (docs/coupling-speed.md): its own work, and the
     write, wait and read of each exchange."""
-    prof = StepProfile("coupler")
+    prof = StepTimings("coupler")
     prof.steps = timing.fluid_steps
     prof.add("feed_and_drag", timing.prepare_s, float("nan"), timing.fluid_steps)
     prof.add("bookkeeping", timing.bookkeeping_s, float("nan"), timing.fluid_steps)

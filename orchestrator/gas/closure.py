@@ -5,7 +5,7 @@ velocity. ``k-epsilon-two-phase``: the same equations with the drag damping of k
 of SedFoam (Chauchat et al. 2017, Geosci. Model Dev. 10, 4367) and a length-scale limiter at
 the bed. ``mixing-length``: nu_t = l^2 |S|, the length integrated up each column of cells
 (Li & Sawamoto 1995 from the solid fraction; Duran, Andreotti & Claudin 2012 from the air
-velocity). The closures themselves are solved in sandFoam (openfoam/sandFoam/closures/).
+velocity). The closures themselves are the OpenFOAM library libsandTurbulenceModels (openfoam/sandTurbulenceModels/), which sandFoam is linked with.
 """
 
 from __future__ import annotations

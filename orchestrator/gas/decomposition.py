@@ -1,6 +1,6 @@
 """How the gas case splits over M MPI ranks: blocks of whole vertical columns, cut along x and z.
 
-The bed closures (openfoam/sandFoam/closures/bedColumns.C) integrate up every column of cells
+The bed closures (openfoam/sandTurbulenceModels/bedColumns.C) integrate up every column of cells
 each step, so a column must never span two ranks: the mesh is cut along x and z only, never
 y, into px * pz blocks holding the same number of whole columns. decomposePar's ``simple``
 method does it (n = (px 1 pz), no rotation) when px divides the cells along x and pz those

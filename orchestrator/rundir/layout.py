@@ -169,9 +169,9 @@ class RunDir:
     """What a run (and the commands on a finished run) write besides the inputs; ``--overwrite`` removes them."""
     DEM_RESTART_FILES = "dem-*.restart"
     """LIGGGHTS restart files as the DEM writes them, before they are moved into a checkpoint."""
-    RUN_OUTPUT_GLOBS = ("log.*", DEM_RESTART_FILES, "profile.*.json")
+    RUN_OUTPUT_GLOBS = ("log.*", DEM_RESTART_FILES, "timings.*.json")
     """The logs of every tool and segment; LIGGGHTS restart files not yet moved into a checkpoint;
-    the step profiles of a coupled run's processes (orchestrator.runtime.exchange.profile)."""
+    the step timings of a coupled run's processes (orchestrator.runtime.exchange.timings)."""
 
     def previous_run(self) -> Optional[str]:
         """What earlier run this directory holds ("a finished run (...)", ...), None when it holds none:

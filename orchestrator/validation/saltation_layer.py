@@ -50,7 +50,9 @@ MIN_SAMPLES = 10
 SUBWINDOWS = 4
 BLOCK_S = 0.1
 """Block length of Q's standard error (longer than the flux's correlation time in saltation)."""
-REST_Q_KG_M_S = 1e-6
+REST_Q_KG_M_S = 1e-5
+"""|Q| below this for good: transport has ended (a creeping bed carries ~1e-6 kg/m/s; the band at
+u* = 0.3 m/s is 0.0057)."""
 
 
 @dataclass(frozen=True)

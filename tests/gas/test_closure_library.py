@@ -19,7 +19,7 @@ import shutil
 import numpy as np
 import pytest
 
-from gas_scenes import gas_scene
+from .gas_scenes import gas_scene
 from orchestrator.errors import SolverFailed
 from orchestrator.gas import GasSolver, SolverControls, case_options
 from orchestrator.gas.clear_air import start_fields
@@ -35,6 +35,8 @@ from orchestrator.gas.profile import (
 
 U_STAR, RHO, MU, H = 0.5, 1.2, 1.785e-5, 0.1
 LIBS_LINE = f'libs            ("{CLOSURE_LIBRARY}");'
+pytestmark = pytest.mark.solver
+
 PSEUDO = SolverControls(n_outer=3, n_correctors=2, p_solver="PCG")
 """as the clear-air run: outer correctors for the large steps, PCG for an exactly 1D flow"""
 

@@ -238,7 +238,7 @@ def test_coupled_steps_on_two_ranks_match_one(tmp_path, profile):
     # the stop path leaves a reconstructed last time, the one the exchange sent
     assert r1.time == r2.time == pytest.approx(steps * 1e-3)
     np.testing.assert_array_equal(r2.U, s2[-1].U)
-    assert (case2 / "log.reconstructPar").is_file() and (case2 / "profile.sandFoam.json").is_file()
+    assert (case2 / "log.reconstructPar").is_file() and (case2 / "timings.sandFoam.json").is_file()
     assert "on 2 rank(s)" in (case2 / "log.sandFoam").read_text()
 
 

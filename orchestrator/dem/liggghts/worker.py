@@ -26,7 +26,7 @@ Every M fluid steps and after the last one it writes the LIGGGHTS restart file
 sees the answer) for the coupler's checkpoint. It stops cleanly on the coupler's stop file,
 and exits with a message in log.liggghts when the coupler is gone. A drag that is not finite
 is not applied: the answer reports it and the coupler stops the run. On any exit it writes
-``profile.liggghts.json``: where its fluid steps went (waiting, reading, the drag, LIGGGHTS'
+``timings.liggghts.json``: where its fluid steps went (waiting, reading, the drag, LIGGGHTS'
 own steps, the particle side's work, writing the answer).
 """
 
@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from ...coupling.particle_side import ParticleSide, StepReply
-from ...runtime.exchange.profile import StepProfile
+from ...runtime.exchange.timings import StepTimings
 from ...inputs.mesh import block_mesh
 from ...runtime.heap import keep_freed_memory
 from ...runtime.process import pid_alive
@@ -79,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     ranks = world(args.mpi)
     os.chdir(args.run_dir)
     ex = DemExchange(args.exchange, side="dem")
-    prof = StepProfile("liggghts")
+    prof = StepTimings("liggghts")
     if ranks.root:
         ex.open_bells()
     try:
@@ -99,10 +99,10 @@ def main(argv: list[str] | None = None) -> int:
             try:
                 prof.write(Path("."))
             except OSError as exc:
-                print(f"LIGGGHTS worker: cannot write its profile: {exc}", file=sys.stderr, flush=True)
+                print(f"LIGGGHTS worker: cannot write its timings: {exc}", file=sys.stderr, flush=True)
 
 
-def _run(args: argparse.Namespace, ex: DemExchange, prof: StepProfile, ranks: SerialRanks) -> int:
+def _run(args: argparse.Namespace, ex: DemExchange, prof: StepTimings, ranks: SerialRanks) -> int:
     return CoupledWorker(args, ex, prof, ranks).run()
 
 
@@ -110,7 +110,7 @@ class CoupledWorker:
     """LIGGGHTS stepped by the coupler: the deck loaded, then per fluid step the gas velocity
     waited for, the drag applied, the DEM steps run and the reply written (each step a method)."""
 
-    def __init__(self, args: argparse.Namespace, ex: DemExchange, prof: StepProfile, ranks: SerialRanks):
+    def __init__(self, args: argparse.Namespace, ex: DemExchange, prof: StepTimings, ranks: SerialRanks):
         self.args, self.ex, self.prof, self.ranks = args, ex, prof, ranks
         self.lmp = LiggghtsLibrary(log_file=RunDir(".").log("liggghts"), comm=ranks.handle())  # the run dir is the cwd
         self.k = args.steps_per_exchange

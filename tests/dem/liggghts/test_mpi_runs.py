@@ -102,7 +102,7 @@ def test_coupled_run_on_two_ranks_matches_one_rank(tmp_path, mpirun, liggghts_bi
     q2 = np.loadtxt(tmp_path / "two" / "transport.csv", delimiter=",", skiprows=1)
     assert q1.shape == q2.shape and q1.shape[0] >= 2
     np.testing.assert_allclose(q2, q1, rtol=1e-9, atol=1e-12)
-    assert json.loads((tmp_path / "two" / "profile.liggghts.json").read_text())["fluid_steps"] == 30
+    assert json.loads((tmp_path / "two" / "timings.liggghts.json").read_text())["fluid_steps"] == 30
     assert sorted(p.name for p in (tmp_path / "one").iterdir()) == sorted(p.name for p in (tmp_path / "two").iterdir())
 
 

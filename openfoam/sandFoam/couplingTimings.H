@@ -4,7 +4,7 @@
 Description
     Where the steps of a coupled run went: cumulative wall-clock seconds of
     each phase (and the CPU seconds burnt waiting), written at the end as
-    <case>/profile.sandFoam.json for the Python side.
+    <case>/timings.sandFoam.json for the Python side.
 \*---------------------------------------------------------------------------*/
 
 #ifndef couplingProfile_H
@@ -30,7 +30,7 @@ struct couplingTimes
     double write = 0;
 };
 
-//- Write the profile atomically (whole or not at all: a full disk leaves no
+//- Write the timings atomically (whole or not at all: a full disk leaves no
 //  file rather than an empty one); the wake-ups are those of the inbox bell
 void writeCouplingProfile
 (

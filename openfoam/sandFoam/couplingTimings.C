@@ -2,7 +2,7 @@
     sandFoam -- part of the sandstorm CFD-DEM orchestrator (GPL-3.0-or-later)
 \*---------------------------------------------------------------------------*/
 
-#include "couplingProfile.H"
+#include "couplingTimings.H"
 #include "messageStream.H"
 
 #include <cstdio>

@@ -1,7 +1,7 @@
 """Where one process of a coupled run spends its fluid steps: wall and CPU seconds per phase.
 
-Each process (the coupler, the LIGGGHTS worker, sandFoam) keeps one profile and writes it at
-the end as ``profile.<process>.json`` in the run directory; ``sandstorm bench coupling`` and
+Each process (the coupler, the LIGGGHTS worker, sandFoam) keeps its step timings and writes them at
+the end as ``timings.<process>.json`` in the run directory; ``sandstorm bench coupling`` and
 the run summary put the three side by side (docs/coupling-speed.md). CPU seconds of a
 ``wait`` phase are what waiting burnt; a doorbell's wake-up statistics come with it.
 """
@@ -15,10 +15,10 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator, Optional
 
-PROFILE_FILE = "profile.{process}.json"
+TIMINGS_FILE = "timings.{process}.json"
 
 
-class StepProfile:
+class StepTimings:
     """Accumulated wall and CPU seconds and call counts per named phase."""
 
     def __init__(self, process: str):
@@ -54,14 +54,14 @@ class StepProfile:
         }
 
     def write(self, run_dir: Path) -> Path:
-        """``profile.<process>.json`` in ``run_dir``, written atomically."""
-        path = Path(run_dir) / PROFILE_FILE.format(process=self.process)
+        """``timings.<process>.json`` in ``run_dir``, written atomically."""
+        path = Path(run_dir) / TIMINGS_FILE.format(process=self.process)
         tmp = path.with_name("." + path.name + ".tmp")
         try:
             tmp.write_text(json.dumps(self.as_dict(), indent=1) + "\n")
             tmp.replace(path)
         except OSError:
-            tmp.unlink(missing_ok=True)  # a full disk leaves no half-written profile behind
+            tmp.unlink(missing_ok=True)  # a full disk leaves no half-written file behind
             raise
         return path
 
@@ -75,9 +75,9 @@ def _json_numbers(d):
     return {k: _json_numbers(v) if isinstance(v, dict) else _json_number(v) for k, v in d.items()}
 
 
-def read_profile(run_dir: Path, process: str) -> Optional[dict]:
-    """The profile a process wrote in ``run_dir``, or None when it wrote none."""
-    path = Path(run_dir) / PROFILE_FILE.format(process=process)
+def read_timings(run_dir: Path, process: str) -> Optional[dict]:
+    """The timings a process wrote in ``run_dir``, or None when it wrote none."""
+    path = Path(run_dir) / TIMINGS_FILE.format(process=process)
     try:
         return json.loads(path.read_text())
     except (OSError, ValueError):
