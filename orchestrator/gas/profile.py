@@ -19,7 +19,7 @@ import shlex
 import shutil
 import subprocess
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 from pathlib import Path
 from typing import Optional, Sequence
 
@@ -125,6 +125,15 @@ def _find_sandfoam() -> Path:
     )
 
 
+DETECT_ENV = ("SANDSTORM_SANDFOAM", "XDG_CACHE_HOME", "HOME", "WM_PROJECT_DIR", "FOAM_APPBIN", "PATH")
+"""The environment that decides what ``OpenFOAMProfile.detect`` finds."""
+
+
+@lru_cache(maxsize=8)
+def _detected(environment: tuple) -> "OpenFOAMProfile":
+    return OpenFOAMProfile._find()
+
+
 def _project_dir() -> Path:
     env = os.environ.get("WM_PROJECT_DIR")
     if env and (Path(env) / "etc" / "controlDict").is_file():
@@ -151,7 +160,13 @@ class OpenFOAMProfile:
 
     @classmethod
     def detect(cls) -> "OpenFOAMProfile":
-        """Find sandFoam and the OpenFOAM tools; SetupError naming the fix when missing."""
+        """Find sandFoam and the OpenFOAM tools; SetupError naming the fix when missing. Found once
+        per process and environment: a run that started with a binary ends with it (its VTK
+        export, hours later, is not refused because the source tree changed meanwhile)."""
+        return _detected(tuple(os.environ.get(v) for v in DETECT_ENV))
+
+    @classmethod
+    def _find(cls) -> "OpenFOAMProfile":
         sandfoam = _find_sandfoam()
         project = _project_dir()
         dirs = []

@@ -18,7 +18,7 @@ from ..gas.clear_air import run_clear_air
 from .inputs import render_run_files, run_record
 from ..output.combined import write_particles_and_gas
 from .ranks import Ranks, rank_findings
-from ..rundir.layout import RunDir
+from ..rundir.layout import RunDir, full_disk_note
 from ..stats.saltation import measure_saltation
 from ..scene import load_scene, resolve_scene_path
 from ..stats.bedwind import wind_over_bed
@@ -107,7 +107,11 @@ def run_scene(
     with claimed_run_dir(target_dir, restart=restart, overwrite=overwrite) as run_dir:
         for f in findings:
             print(f"{path}: {f.line()}", file=sys.stderr)
-        return _run_in(scene, path, run_dir, dem, solver, show_progress, restart, ranks)
+        try:
+            return _run_in(scene, path, run_dir, dem, solver, show_progress, restart, ranks)
+        except SandstormError as exc:
+            exc.add_detail(full_disk_note(run_dir))
+            raise
 
 
 def _run_in(scene, path: Path, run_dir: Path, dem: str, solver, show_progress: Optional[bool],

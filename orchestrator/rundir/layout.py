@@ -202,3 +202,22 @@ class RunDir:
     def write(self, files: Mapping[str, str]) -> None:
         """Write an input set (``{relative path: text}``) into this directory."""
         write_files(files, self.path)
+
+
+FULL_DISK_BYTES = 1 << 20
+"""A run directory's file system with less free than this counts as full (a snapshot needs more)."""
+
+
+def full_disk_note(path: Path) -> str:
+    """The line that names a full disk under ``path`` (empty when there is room): a solver that
+    fails on a full disk often says only that it could not write, or that it died."""
+    try:
+        st = os.statvfs(path)
+    except OSError:
+        return ""
+    free = st.f_bavail * st.f_frsize
+    if free >= FULL_DISK_BYTES:
+        return ""
+    return (f"No space left on device: the file system of {path} has {free} bytes free; free space and"
+            " continue the run with --restart")
+

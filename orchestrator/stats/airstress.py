@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import ResultReadError
 from ..scene import Scene
-from ..gas.foamio import read_internal_field as read_field
+from ..gas.foam_case import FoamCase
 from ..inputs.mesh import BlockMesh, block_mesh
 
 ALPHA_NAMES = ("alpha", "alpha.air", "voidfraction")
@@ -53,6 +53,12 @@ class AirRow:
     tau_faces: np.ndarray  # (ny - 1,) Pa
     viscosity_source: str
     alpha_source: str
+
+
+def read_field(path: Path, n: int) -> np.ndarray:
+    """A field of a gas time directory (``path`` = time directory / field name)."""
+    path = Path(path)
+    return FoamCase(path.parent.parent).field(path.parent, path.name, n)
 
 
 def effective_viscosity(tdir: Path, scene: Scene, n: int) -> tuple[np.ndarray, str]:

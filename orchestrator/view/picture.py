@@ -20,7 +20,7 @@ from typing import Iterable, Optional, Sequence
 import numpy as np
 
 from ..stats.bed import measure_bed
-from ..gas.foamio import read_internal_field
+from ..gas.foam_case import FoamCase
 from ..inputs.mesh import block_mesh
 from ..output.particles import ParticleFrame, read_particles
 from ..stats.rundata import RunData
@@ -111,7 +111,8 @@ class GasSpeed:
 
     def speed(self, index: int) -> np.ndarray:
         m = self.mesh
-        u = read_internal_field(self.run.gas_times[index][1] / "U", m.n_cells)
+        tdir = self.run.gas_times[index][1]
+        u = FoamCase(tdir.parent).field(tdir, "U", m.n_cells)
         return np.linalg.norm(u, axis=1).reshape(m.nz, m.ny, m.nx).mean(axis=0)
 
     def max_below(self, index: int, top: float) -> float:

@@ -209,3 +209,15 @@ def test_render_respects_the_guard(tmp_path):
     assert again.returncode == 2 and "holds a finished run" in again.stderr
     assert run(tmp_path, "render", scene, run_dir, "--dem", "reference", "--overwrite").returncode == 0
     assert RunDir(run_dir).previous_run() is None
+
+
+def test_a_full_disk_is_named(tmp_path, monkeypatch):
+    import os
+    from types import SimpleNamespace
+
+    from orchestrator.rundir import layout
+
+    assert layout.full_disk_note(tmp_path) == ""  # this disk has room
+    monkeypatch.setattr(os, "statvfs", lambda p: SimpleNamespace(f_bavail=3, f_frsize=4096))
+    note = layout.full_disk_note(tmp_path)
+    assert note.startswith("No space left on device") and str(tmp_path) in note and "12288 bytes" in note
