@@ -40,7 +40,8 @@ import numpy as np
 
 from ..checks.census import ParticleCensus, bounded_axes
 from ..errors import SolverFailed
-from ..checks.bounds import SPEED_FACTOR, gas_speed_bound_m_s, speed_bound_m_s
+from ..checks import bounds
+from ..checks.bounds import gas_speed_bound_m_s, speed_bound_m_s
 from ..scene import Scene
 
 LABEL = "watchdog"
@@ -141,7 +142,7 @@ class Watchdog:
                 self.report.max_speed_particle = c.fastest_id
             if c.max_speed_m_s > self.speed_bound:
                 raise self._fail(solver, f"{where}: particle {c.fastest_id} moves at {c.max_speed_m_s:.4g} m/s,"
-                                 f" above the bound {self.speed_bound:.4g} m/s ({SPEED_FACTOR:g} x the largest speed"
+                                 f" above the bound {self.speed_bound:.4g} m/s ({bounds.SPEED_FACTOR:g} x the largest speed"
                                  f" the scene can reach); {c.above_bound} particles above it;"
                                  " likely an unresolved contact (dem_dt_s too long for the stiffness) or a"
                                  " diverging gas", log_file)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from orchestrator.run.coupled import run_coupled
-import orchestrator.runtime.watchdog as watchdog
+import orchestrator.checks.bounds as bounds
 from orchestrator.errors import SolverFailed
 from orchestrator.output.particles import iter_particles
 from orchestrator.scene import scene_from_dict
@@ -32,7 +32,7 @@ def test_speed_bound_stops_the_run(dem, tmp_path, monkeypatch, liggghts_binary):
     """With the bound lowered to 0.01 m/s, grains falling from rest cross it after ~1 ms (step ~51)."""
     scene = scene_from_dict(bed())
     v_char = 3 * 3.5
-    monkeypatch.setattr(watchdog, "SPEED_FACTOR", 0.01 / v_char)
+    monkeypatch.setattr(bounds, "SPEED_FACTOR", 0.01 / v_char)
     with pytest.raises(SolverFailed) as info:
         run_coupled(scene, tmp_path, dem)
     msg = str(info.value)
