@@ -24,14 +24,11 @@ import numpy as np
 from .bed_layer import deposit_grains, scene_layer
 from ..errors import SceneError
 from ..scene import Scene
-from ..scene.model import Particles
+from ..scene.model import FROZEN_TYPE, MOBILE_TYPE, Particles
 from ..scene.particle_file import COLUMNS, read_particle_file
 
 SITE_SPACING = 1.05
 """Lattice spacing in diameters; the rest of the site is jitter room."""
-MOBILE_TYPE = 1
-FROZEN_TYPE = 2
-"""LIGGGHTS atom type of the grains that never move (frozen bed, generated rough layer)."""
 
 
 @dataclass(frozen=True)

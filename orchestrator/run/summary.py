@@ -14,7 +14,7 @@ from ..gas.clear_air import clear_air_lines
 from ..dem.base import DemResult
 from ..output.contacts import read_contacts
 from ..output.particles import read_particles
-from ..initial.placement import FROZEN_TYPE
+from ..scene.model import FROZEN_TYPE
 from ..stats.collisions import without_fixed_pairs
 from ..rundir.layout import RunDir, write_atomic
 from ..scene import Scene

@@ -274,6 +274,12 @@ class GasTolerances(_Frozen):
     )
 
 
+MOBILE_TYPE = 1
+"""LIGGGHTS atom type of the grains that move."""
+FROZEN_TYPE = 2
+"""LIGGGHTS atom type of the grains that never move (frozen bed, generated rough layer): the one
+fact about a particle that every stage, from the deck to the statistics, reads."""
+
 K_EPSILON_CLOSURES = ("k-epsilon", "k-epsilon-two-phase")
 """The gas closures that solve k and epsilon (their fields, inlet values and wall functions)."""
 

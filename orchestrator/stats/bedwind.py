@@ -22,7 +22,7 @@ from ..gas.closure import log_law_kappa
 from ..gas.foam_case import FoamCase
 from ..inputs.mesh import block_mesh
 from ..output.particles import particle_files, read_particles
-from ..initial.placement import FROZEN_TYPE
+from ..scene.model import FROZEN_TYPE
 from ..rundir.layout import RunDir
 from ..scene import Scene
 from .loglaw import FixedStarFit, LogLawFit, fit_log_law, fit_log_law_known_u_star

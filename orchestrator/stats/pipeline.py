@@ -26,7 +26,8 @@ from ..gas.closure import KAPPA as FALLBACK_KAPPA
 from ..gas.closure import log_law_kappa
 from ..output.contacts import read_contacts
 from ..output.particles import read_particles
-from ..initial.placement import FROZEN_TYPE, fixed_top_m
+from ..initial.placement import fixed_top_m
+from ..scene.model import FROZEN_TYPE
 from . import balance as bal
 from .airstress import air_row, gas_grid
 from .loglaw import fit_log_law, fit_log_law_many

@@ -23,7 +23,7 @@ import numpy as np
 
 from .bed import measure_bed
 from ..output.particles import particle_files, read_particles
-from ..initial.placement import FROZEN_TYPE
+from ..scene.model import FROZEN_TYPE
 from ..scene import Scene
 from .transport import fit_exponential
 

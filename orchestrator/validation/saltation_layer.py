@@ -33,7 +33,7 @@ from typing import Optional
 
 import numpy as np
 
-from ..initial.placement import FROZEN_TYPE
+from ..scene.model import FROZEN_TYPE
 from ..output.particles import particle_files, read_particles
 from ..rundir.layout import RunDir
 from ..scene import Scene, scene_from_dict

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..errors import ResultReadError
 from ..output.particles import particle_files, read_particles
-from ..initial.placement import FROZEN_TYPE
+from ..scene.model import FROZEN_TYPE
 from ..scene import Scene, load_scene
 from ..stats.bedwind import wind_over_bed
 from ..stats.steady import detect_steady

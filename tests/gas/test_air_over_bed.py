@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from orchestrator.output.particles import particle_files, read_particles
-from orchestrator.initial.placement import FROZEN_TYPE
+from orchestrator.scene.model import FROZEN_TYPE
 from orchestrator.run.driver import run_scene
 from orchestrator.scene import load_scene
 from orchestrator.scene.tomlfile import scene_toml

@@ -22,7 +22,8 @@ from orchestrator.cli import app
 from orchestrator.dem.liggghts.deck import render_data_file, render_deck
 from orchestrator.dem.reference import ReferenceDem
 from orchestrator.output.particles import iter_particles
-from orchestrator.initial.placement import FROZEN_TYPE, MOBILE_TYPE, initial_state, particle_total
+from orchestrator.initial.placement import initial_state, particle_total
+from orchestrator.scene.model import FROZEN_TYPE, MOBILE_TYPE
 from orchestrator.run.inputs import render_run_files
 from orchestrator.run.driver import run_scene
 from orchestrator.scene import scene_from_dict

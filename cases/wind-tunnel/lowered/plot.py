@@ -26,7 +26,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from orchestrator.output.particles import particle_files, read_particles  # noqa: E402
-from orchestrator.initial.placement import FROZEN_TYPE  # noqa: E402
+from orchestrator.scene.model import FROZEN_TYPE  # noqa: E402
 from orchestrator.scene import scene_from_dict  # noqa: E402
 from orchestrator.study.metrics import read_transport  # noqa: E402
 from orchestrator.validation.laws import Sand, band  # noqa: E402

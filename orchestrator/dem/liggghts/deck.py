@@ -12,7 +12,8 @@ inertia of a disk (m r^2 / 2).
 from __future__ import annotations
 
 from ...inputs.effects import resolve_effects
-from ...initial.placement import FROZEN_TYPE, InitialState
+from ...initial.placement import InitialState
+from ...scene.model import FROZEN_TYPE
 from ...scene import Scene
 from ...scene.model import HertzContact
 from ...inputs.templating import render

@@ -22,7 +22,8 @@ import numpy as np
 from ...errors import SolverFailed
 from ...output.contacts import ContactFrame
 from ...output.particles import ParticleFrame
-from ...initial.placement import FROZEN_TYPE, MOBILE_TYPE, InitialState, initial_state
+from ...initial.placement import InitialState, initial_state
+from ...scene.model import FROZEN_TYPE, MOBILE_TYPE
 from ...scene import Scene
 from ..base import NEIGHBOUR_SKIN_DIAMETERS
 from .forces import contact_kernel, contact_law
